@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.18)
+project(handvdb VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(HANDVDB_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+option(HANDVDB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(embree 3 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PNG REQUIRED)
+find_package(GTest REQUIRED)
+
+add_compile_options(-Wall -Wextra)
+if(HANDVDB_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(HANDVDB_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# The library: one folder per module under src/, globbed so that a new concept is a new file pair.
+file(GLOB_RECURSE HANDVDB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+add_library(handvdb_lib STATIC ${HANDVDB_SOURCES})
+target_include_directories(handvdb_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(handvdb_lib PUBLIC OpenVDB::openvdb TBB::tbb Eigen3::Eigen embree
+                      nlohmann_json::nlohmann_json PNG::PNG)
+target_compile_definitions(handvdb_lib PUBLIC HANDVDB_VERSION="${PROJECT_VERSION}")
+
+# The command line: thin, one file per subcommand.
+file(GLOB HANDVDB_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/handvdb/*.cpp)
+add_executable(handvdb ${HANDVDB_CLI_SOURCES})
+target_link_libraries(handvdb PRIVATE handvdb_lib CLI11::CLI11)
+
+file(GLOB HANDVDB_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/bench/*.cpp)
+add_executable(handvdb-bench ${HANDVDB_BENCH_SOURCES})
+target_link_libraries(handvdb-bench PRIVATE handvdb_lib CLI11::CLI11)
+
+enable_testing()
+file(GLOB HANDVDB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
+add_executable(handvdb_tests ${HANDVDB_TEST_SOURCES})
+target_link_libraries(handvdb_tests PRIVATE handvdb_lib GTest::gtest GTest::gtest_main)
+target_compile_definitions(handvdb_tests PRIVATE
+  HANDVDB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  HANDVDB_DEFAULT_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data/myohand"
+  HANDVDB_CLI="$<TARGET_FILE:handvdb>")
+add_dependencies(handvdb_tests handvdb)
+include(GoogleTest)
+gtest_discover_tests(handvdb_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)

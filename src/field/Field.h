@@ -1,0 +1,59 @@
+#pragma once
+/// @file Field.h
+/// @brief Scalar functions of the organs. World space, mm; negative inside, positive outside, and
+/// close to a signed distance near the surface (|gradient| ~ 1 within a few voxels of it).
+///
+/// An organ's function is the union (minimum) of many small bounded primitives: one per bone, per
+/// curve segment, per skin region. The sampler, the renderer and the skin all work primitive by
+/// primitive, so each only looks at the primitives whose bounds reach the point or ray.
+
+#include "core/Types.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace handvdb {
+
+/// @brief One bounded piece of an organ's function.
+class FieldPrimitive {
+  public:
+    virtual ~FieldPrimitive() = default;
+    /// World bounds (mm) that contain the primitive's whole zero set; value() is only meaningful
+    /// inside them, and positive on and near their faces.
+    virtual Aabb bounds() const = 0;
+    /// Signed approximate distance (mm), negative inside.
+    virtual double value(const Vec3& pWorld) const = 0;
+    /// Gradient of value(); the default uses central differences of 1e-4 mm.
+    virtual Vec3 gradient(const Vec3& pWorld) const;
+};
+
+using FieldPrimitivePtr = std::shared_ptr<const FieldPrimitive>;
+
+/// @brief An organ's function: the union (minimum) of its primitives.
+class OrganField {
+  public:
+    OrganField() = default;
+    OrganField(std::string name, std::vector<FieldPrimitivePtr> primitives);
+
+    const std::string& name() const { return name_; }
+    const std::vector<FieldPrimitivePtr>& primitives() const { return primitives_; }
+    bool empty() const { return primitives_.empty(); }
+    /// Union of the primitives' bounds.
+    const Aabb& bounds() const { return bounds_; }
+
+    /// Minimum over the primitives whose bounds contain p; kFarOutside when none does.
+    double value(const Vec3& pWorld) const;
+    /// Gradient of the primitive that attains the minimum (zero vector when none contains p).
+    Vec3 gradient(const Vec3& pWorld) const;
+
+    /// Returned by value() where no primitive reaches: "far outside".
+    static constexpr double kFarOutside = 1.0e6;
+
+  private:
+    std::string name_;
+    std::vector<FieldPrimitivePtr> primitives_;
+    Aabb bounds_;
+};
+
+} // namespace handvdb

@@ -1,0 +1,34 @@
+#pragma once
+// Shared helpers for the tests: where the real data is, and temporary folders.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+namespace handvdb::test {
+
+/// MyoHand folder from HANDVDB_DATA or ../shared/data/myohand; empty when it is absent.
+inline std::string myohandDir() {
+    const char* env = std::getenv("HANDVDB_DATA");
+    std::string dir = env ? env : HANDVDB_DEFAULT_DATA_DIR;
+    return std::filesystem::exists(dir + "/bones.obj") ? dir : std::string();
+}
+
+#define HANDVDB_REQUIRE_MYOHAND(dirVar)                                                            \
+    const std::string dirVar = ::handvdb::test::myohandDir();                                      \
+    if (dirVar.empty())                                                                            \
+    GTEST_SKIP() << "MyoHand data not found (set HANDVDB_DATA or provide ../shared/data/myohand)"
+
+/// A fresh empty folder under the build's temp dir, removed and re-created.
+inline std::string scratchDir(const std::string& name) {
+    auto dir = std::filesystem::temp_directory_path() / ("handvdb_test_" + name);
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    return dir.string();
+}
+
+inline std::string sourceDir() { return HANDVDB_SOURCE_DIR; }
+inline std::string cliPath() { return HANDVDB_CLI; }
+
+} // namespace handvdb::test

@@ -1,0 +1,17 @@
+#pragma once
+/// @file Commands.h
+/// @brief The subcommands of `handvdb`. Each file cmd_NAME.cpp adds one subcommand to the app and
+/// sets its callback; the callbacks throw handvdb::Error for bad input, which main() prints as one
+/// line and turns into exit code 1.
+
+#include <CLI/CLI.hpp>
+
+namespace handvdb::cli {
+
+void addPrepareCommand(CLI::App& app);
+void addSampleCommand(CLI::App& app);
+void addInfoCommand(CLI::App& app);
+void addSkeletonCommand(CLI::App& app);
+void addMeshCommand(CLI::App& app);
+
+} // namespace handvdb::cli
