@@ -8,7 +8,7 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
-option(HANDVDB_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+option(HANDVDB_NATIVE "Optimise for the build machine's CPU (AVX2 + FMA, x86-64-v3)" ON)
 option(HANDVDB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
@@ -23,7 +23,7 @@ find_package(GTest REQUIRED)
 
 add_compile_options(-Wall -Wextra)
 if(HANDVDB_NATIVE)
-  add_compile_options(-march=native)
+  add_compile_options(-march=x86-64-v3) # AVX2 + FMA
 endif()
 if(HANDVDB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)

@@ -1,0 +1,97 @@
+#pragma once
+/// @file Hrbf.h
+/// @brief Hermite radial basis function (Vaillant et al. 2013; Macedo et al. 2011) with the kernel
+/// phi(x) = |x|^3 and a linear polynomial:
+///
+///     f(p) = sum_k ( alpha_k phi(p - c_k) - beta_k . grad phi(p - c_k) ) + a . p + b
+///
+/// fitted so that f(c_k) = 0 and grad f(c_k) = n_k (unit outward normals). Hence f < 0 inside,
+/// f > 0 outside, |grad f| = 1 on the centres, so f is close to a signed distance (in the units of
+/// the points, mm here) near the surface. The 4N+4 system is symmetric indefinite and solved by
+/// LU with partial pivoting. Points are centred and scaled internally for conditioning.
+
+#include "core/Types.h"
+
+#include <vector>
+
+namespace handvdb {
+
+class Hrbf {
+  public:
+    Hrbf() = default;
+
+    /// @brief Fits centres (mm) with outward unit normals. Points closer than
+    /// duplicateToleranceMm to an earlier point are merged (their normals averaged) so the system
+    /// stays regular. Throws handvdb::Error when fewer than 4 distinct points remain or the system
+    /// is singular.
+    static Hrbf fit(const std::vector<Vec3>& centres, const std::vector<Vec3>& normals,
+                    double duplicateToleranceMm = 1e-6);
+
+    /// Builds an HRBF from stored coefficients (as written by the rig file).
+    static Hrbf fromCoefficients(std::vector<Vec3> centres, std::vector<double> alpha,
+                                 std::vector<Vec3> beta, const Vec3& a, double b, const Vec3& shift,
+                                 double scale);
+
+    double value(const Vec3& p) const;
+    Vec3 gradient(const Vec3& p) const;
+    /// Value and gradient together (one pass over the centres).
+    double valueAndGradient(const Vec3& p, Vec3& gradientOut) const;
+
+    size_t size() const { return centres_.size(); }
+    bool empty() const { return centres_.empty(); }
+
+    /// Centres in the caller's coordinates (mm).
+    std::vector<Vec3> centres() const;
+
+    // Coefficients in normalised coordinates q = (p - shift) / scale, for storage.
+    const std::vector<Vec3>& normalisedCentres() const { return centres_; }
+    const std::vector<double>& alpha() const { return alpha_; }
+    const std::vector<Vec3>& beta() const { return beta_; }
+    const Vec3& linear() const { return a_; }
+    double constant() const { return b_; }
+    const Vec3& shift() const { return shift_; }
+    double scale() const { return scale_; }
+
+  private:
+    std::vector<Vec3> centres_; // normalised
+    std::vector<double> alpha_;
+    std::vector<Vec3> beta_;
+    Vec3 a_ = Vec3::Zero();
+    double b_ = 0.0;
+    Vec3 shift_ = Vec3::Zero();
+    double scale_ = 1.0;
+};
+
+/// @brief Options for fitting an HRBF to a dense surface by greedy centre selection (Carr et al.
+/// 2001): start from a farthest-point (Poisson-disk-like) subset, then repeatedly add the worst
+/// fitting vertices until the targets hold or maxCentres is reached.
+struct HrbfSurfaceFitOptions {
+    size_t initialCentres = 80;
+    size_t maxCentres = 300;
+    size_t centresPerRound = 44;
+    double targetMeanErrorMm = 0.05;
+    double targetP95ErrorMm = 0.2;
+    double duplicateToleranceMm = 1e-3;
+};
+
+/// @brief How well an HRBF surface matches the input vertices: distance (mm) from each vertex to
+/// the zero set, found by Newton projection along the gradient.
+struct HrbfFitStats {
+    size_t centres = 0;
+    size_t vertices = 0;
+    double meanErrorMm = 0, p95ErrorMm = 0, maxErrorMm = 0;
+};
+
+/// @brief Distance from each point to the HRBF's zero set (mm), by Newton steps along the gradient.
+std::vector<double> hrbfSurfaceDistances(const Hrbf& hrbf, const std::vector<Vec3>& points);
+
+/// @brief Fits an HRBF to a surface given as vertices with outward normals (mm, any frame: the
+/// HRBF lives in the same frame). Duplicate vertices are merged first.
+Hrbf fitHrbfToSurface(const std::vector<Vec3>& vertices, const std::vector<Vec3>& normals,
+                      const HrbfSurfaceFitOptions& options, HrbfFitStats* statsOut = nullptr);
+
+/// @brief Indices of a farthest-point subset of `points` of the given size (deterministic: starts
+/// at the point farthest from the centroid). A Poisson-disk-like, evenly spread selection.
+std::vector<size_t> farthestPointSubset(const std::vector<Vec3>& points, size_t count);
+
+} // namespace handvdb

@@ -1,0 +1,145 @@
+#include "TestUtil.h"
+
+#include "core/Error.h"
+#include "field/Hrbf.h"
+#include "io/SkeletonObj.h"
+
+#include <chrono>
+#include <cmath>
+#include <random>
+
+using namespace handvdb;
+
+namespace {
+
+// Fibonacci points on an ellipsoid with semi-axes (ax, ay, az) and their outward unit normals.
+void ellipsoidPoints(const Vec3& axes, int count, std::vector<Vec3>& p, std::vector<Vec3>& n) {
+    const double golden = M_PI * (3.0 - std::sqrt(5.0));
+    for (int i = 0; i < count; ++i) {
+        const double z = 1.0 - 2.0 * (i + 0.5) / count;
+        const double r = std::sqrt(1.0 - z * z);
+        const Vec3 u(r * std::cos(golden * i), r * std::sin(golden * i), z);
+        p.push_back(u.cwiseProduct(axes));
+        n.push_back(u.cwiseQuotient(axes).normalized());
+    }
+}
+
+} // namespace
+
+TEST(Hrbf, InterpolatesValuesAndNormalsAtCentres) {
+    std::vector<Vec3> p, n;
+    ellipsoidPoints(Vec3(20, 10, 6), 120, p, n);
+    const Hrbf h = Hrbf::fit(p, n);
+    ASSERT_EQ(h.size(), 120u);
+    for (size_t i = 0; i < p.size(); ++i) {
+        Vec3 g;
+        EXPECT_NEAR(h.valueAndGradient(p[i], g), 0.0, 1e-7);
+        EXPECT_NEAR((g - n[i]).norm(), 0.0, 1e-6);
+    }
+}
+
+TEST(Hrbf, ReproducesSphere) {
+    std::vector<Vec3> p, n;
+    const double radius = 10.0;
+    ellipsoidPoints(Vec3::Constant(radius), 200, p, n);
+    const Hrbf h = Hrbf::fit(p, n);
+    // Away from the centres, the zero set stays on the sphere and the sign is right.
+    std::mt19937 rng(7);
+    std::normal_distribution<double> g;
+    for (int i = 0; i < 200; ++i) {
+        const Vec3 u = Vec3(g(rng), g(rng), g(rng)).normalized();
+        const double d = hrbfSurfaceDistances(h, {u * radius})[0];
+        EXPECT_LT(d, 0.01) << "sphere point off the surface";
+        EXPECT_LT(h.value(u * (radius - 1.0)), 0.0);
+        EXPECT_GT(h.value(u * (radius + 1.0)), 0.0);
+        // Near the surface the value is close to the signed distance.
+        EXPECT_NEAR(h.value(u * (radius + 0.5)), 0.5, 0.05);
+    }
+    EXPECT_LT(h.value(Vec3::Zero()), 0.0);
+}
+
+TEST(Hrbf, ReproducesEllipsoid) {
+    const Vec3 axes(25, 9, 6);
+    std::vector<Vec3> p, n;
+    ellipsoidPoints(axes, 400, p, n);
+    HrbfFitStats stats;
+    HrbfSurfaceFitOptions opt;
+    opt.maxCentres = 200;
+    opt.targetMeanErrorMm = 0.002;
+    opt.targetP95ErrorMm = 0.005;
+    const Hrbf h = fitHrbfToSurface(p, n, opt, &stats);
+    EXPECT_LE(h.size(), 200u);
+    // Test points of the analytic ellipsoid not used as centres.
+    std::vector<Vec3> q, qn;
+    ellipsoidPoints(axes, 997, q, qn);
+    const std::vector<double> d = hrbfSurfaceDistances(h, q);
+    double maxErr = 0;
+    for (size_t i = 0; i < q.size(); ++i) {
+        maxErr = std::max(maxErr, d[i]);
+        // Sign agrees with the analytic implicit 0.5 mm off the surface.
+        EXPECT_LT(h.value(q[i] - 0.5 * qn[i]), 0.0);
+        EXPECT_GT(h.value(q[i] + 0.5 * qn[i]), 0.0);
+    }
+    EXPECT_LT(maxErr, 0.05) << "ellipsoid reproduced within 0.05 mm";
+}
+
+TEST(Hrbf, StaysSolvableWithDuplicateAndNearDuplicatePoints) {
+    std::vector<Vec3> p, n;
+    ellipsoidPoints(Vec3(10, 8, 6), 60, p, n);
+    // Exact duplicates and points 1e-9 mm apart would make the matrix singular.
+    for (int i = 0; i < 10; ++i) {
+        p.push_back(p[i]);
+        n.push_back(n[i]);
+        p.push_back(p[i] + Vec3(1e-9, 0, 0));
+        n.push_back(n[i]);
+    }
+    Hrbf h;
+    ASSERT_NO_THROW(h = Hrbf::fit(p, n));
+    EXPECT_EQ(h.size(), 60u);
+    for (int i = 0; i < 60; ++i) EXPECT_NEAR(h.value(p[i]), 0.0, 1e-7);
+}
+
+TEST(Hrbf, RefusesTooFewPoints) {
+    EXPECT_THROW(Hrbf::fit({Vec3(0, 0, 0), Vec3(1, 0, 0)}, {Vec3(1, 0, 0), Vec3(1, 0, 0)}), Error);
+    EXPECT_THROW(Hrbf::fit({Vec3(0, 0, 0)}, {}), Error);
+}
+
+TEST(Hrbf, CoefficientRoundTrip) {
+    std::vector<Vec3> p, n;
+    ellipsoidPoints(Vec3(7, 8, 9), 50, p, n);
+    const Hrbf h = Hrbf::fit(p, n);
+    const Hrbf r = Hrbf::fromCoefficients(h.normalisedCentres(), h.alpha(), h.beta(), h.linear(),
+                                          h.constant(), h.shift(), h.scale());
+    for (const Vec3& x : {Vec3(1, 2, 3), Vec3(-8, 0, 2), Vec3(20, 20, 20)})
+        EXPECT_DOUBLE_EQ(h.value(x), r.value(x));
+}
+
+TEST(Hrbf, FarthestPointSubsetIsSpread) {
+    std::vector<Vec3> p, n;
+    ellipsoidPoints(Vec3::Constant(10), 1000, p, n);
+    const auto idx = farthestPointSubset(p, 50);
+    ASSERT_EQ(idx.size(), 50u);
+    double minGap = 1e9;
+    for (size_t a = 0; a < idx.size(); ++a)
+        for (size_t b = a + 1; b < idx.size(); ++b)
+            minGap = std::min(minGap, (p[idx[a]] - p[idx[b]]).norm());
+    // 50 evenly spread points on a sphere of radius 10 are ~5 mm apart.
+    EXPECT_GT(minGap, 3.0);
+}
+
+TEST(HrbfMyoHand, EveryHandBoneWithinTargets) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    const auto bones = readSkeletonObj(dir + "/bones.obj");
+    ASSERT_EQ(bones.size(), 29u);
+    for (const NamedMesh& bone : bones) {
+        if (bone.name == "radius" || bone.name == "ulna") continue; // coarse forearm meshes
+        HrbfFitStats s;
+        fitHrbfToSurface(bone.mesh.vertices, bone.mesh.normals, HrbfSurfaceFitOptions{}, &s);
+        EXPECT_LE(s.centres, 300u) << bone.name;
+        EXPECT_LT(s.meanErrorMm, 0.15) << bone.name;
+        EXPECT_LT(s.p95ErrorMm, 0.5) << bone.name;
+        std::printf("%-10s vertices %5zu centres %3zu mean %.3f p95 %.3f max %.3f mm\n",
+                    bone.name.c_str(), s.vertices, s.centres, s.meanErrorMm, s.p95ErrorMm,
+                    s.maxErrorMm);
+    }
+}
