@@ -13,5 +13,7 @@ void addSampleCommand(CLI::App& app);
 void addInfoCommand(CLI::App& app);
 void addSkeletonCommand(CLI::App& app);
 void addMeshCommand(CLI::App& app);
+void addRenderCommand(CLI::App& app);
+void addValidateCommand(CLI::App& app);
 
 } // namespace handvdb::cli

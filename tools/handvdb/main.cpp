@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
     handvdb::cli::addInfoCommand(app);
     handvdb::cli::addSkeletonCommand(app);
     handvdb::cli::addMeshCommand(app);
+    handvdb::cli::addRenderCommand(app);
+    handvdb::cli::addValidateCommand(app);
 
     openvdb::initialize();
     try {

@@ -1,0 +1,384 @@
+// Renderer: mesh and function paths agree on analytic shapes, thin parts are not skipped,
+// cameras frame their bounds, PNG round trip, transparency, validation metrics, CLI.
+#include "TestUtil.h"
+
+#include "core/Error.h"
+#include "io/PngIo.h"
+#include "polygonize/MarchingTetrahedra.h"
+#include "render/Camera.h"
+#include "render/DemoScene.h"
+#include "render/EmbreeScene.h"
+#include "render/FieldRayMarch.h"
+#include "render/ImageCompare.h"
+#include "render/Renderer.h"
+#include "render/Validation.h"
+
+#include <openvdb/io/File.h>
+#include <openvdb/tools/LevelSetSphere.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+namespace handvdb {
+namespace {
+
+RenderOptions fastOptions() {
+    RenderOptions o;
+    o.aoSamples = 0;
+    o.shadows = false;
+    return o;
+}
+
+OrganField sphereField(const std::string& name, const Vec3& c, double r) {
+    return OrganField(name, {std::make_shared<const SpherePrimitive>(c, r)});
+}
+
+TriangleMesh sphereMesh(const Vec3& c, double r, double voxel) {
+    openvdb::initialize();
+    auto grid = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
+        float(r), openvdb::Vec3f(float(c.x()), float(c.y()), float(c.z())), float(voxel), 3.0f);
+    return marchingTetrahedra(*grid);
+}
+
+/// Analytic first intersection of a unit ray with a sphere (inf on miss).
+double raySphere(const Vec3& o, const Vec3& d, const Vec3& c, double r) {
+    const Vec3 oc = o - c;
+    const double b = oc.dot(d), q = oc.squaredNorm() - r * r, disc = b * b - q;
+    if (disc < 0) return std::numeric_limits<double>::infinity();
+    return -b - std::sqrt(disc);
+}
+
+TEST(RenderMarch, FirstCrossingOfSphereMatchesAnalyticWithinTolerance) {
+    const Vec3 c(1, 2, 3);
+    const SpherePrimitive sphere(c, 7.0);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1, 1);
+    FieldMarchOptions opt;
+    int hits = 0;
+    for (int k = 0; k < 500; ++k) {
+        const Vec3 o = c + Vec3(u(rng), u(rng), -1.0).normalized() * 40.0;
+        const Vec3 target = c + 8.0 * Vec3(u(rng), u(rng), u(rng));
+        const Vec3 d = (target - o).normalized();
+        const double expected = raySphere(o, d, c, 7.0);
+        const auto t = firstFieldCrossing(sphere, o, d, 0.0, 1e9, opt);
+        ASSERT_EQ(bool(t), std::isfinite(expected)) << "ray " << k;
+        if (t) {
+            ++hits;
+            EXPECT_NEAR(*t, expected, 1e-4) << "ray " << k;
+        }
+    }
+    EXPECT_GT(hits, 100);
+}
+
+TEST(RenderMarch, RayGrazingThinTendonStillHits) {
+    // Tendon-like capsule of radius 0.6 mm along X; rays along Z pass 0.1 mm inside its surface
+    // (chord ~0.66 mm), from several start offsets so the step phase varies.
+    const double r = 0.6;
+    const auto prim = std::make_shared<const CapsulePrimitive>(Vec3(-10, 0, 0), Vec3(10, 0, 0), r);
+    OrganField tendon("tendon", {prim});
+    RenderScene scene;
+    scene.organs.push_back(fieldOrgan("tendon", tendon));
+    const EmbreeScene embree(scene, FieldMarchOptions{});
+    const double offset = r - 0.1;
+    const double expected = -std::sqrt(r * r - offset * offset);
+    for (int k = 0; k < 50; ++k) {
+        const Vec3 o(-3.0 + 0.123 * k, offset, -30.0 - 0.0137 * k);
+        const SurfaceHit hit = embree.intersect(o, Vec3(0, 0, 1), 0.0, 1e9);
+        ASSERT_TRUE(hit) << "ray " << k << " skipped the tendon";
+        EXPECT_NEAR(o.z() + hit.t, expected, 1e-4);
+        EXPECT_GT(hit.normal.y(), 0.5); // gradient normal points out, towards the ray's side
+    }
+    // And a ray 0.1 mm outside misses.
+    EXPECT_FALSE(embree.intersect(Vec3(0, r + 0.1, -30), Vec3(0, 0, 1), 0.0, 1e9));
+}
+
+TEST(RenderMarch, UnionHasNoInnerSurfaces) {
+    // Two overlapping balls in one organ: a ray starting inside A must not stop at B's surface
+    // where it lies inside A, but at B's surface once outside... here B's entry is inside A.
+    OrganField organ("bone", {std::make_shared<const SpherePrimitive>(Vec3(0, 0, 0), 5.0),
+                              std::make_shared<const SpherePrimitive>(Vec3(4, 0, 0), 3.0)});
+    FieldMarchOptions opt;
+    // From the centre of A towards +X: B's surface is entered at x = 1 (inside A): no surface.
+    EXPECT_FALSE(firstFieldCrossing(organ, Vec3(0, 0, 0), Vec3(1, 0, 0), 0.0, 100.0, opt));
+    // Without the union test the inner crossing would be found.
+    EXPECT_TRUE(firstFieldCrossing(*organ.primitives()[1], Vec3(0, 0, 0), Vec3(1, 0, 0), 0.0,
+                                   100.0, opt));
+    // From outside, the union's entry is A's surface.
+    auto t = firstFieldCrossing(organ, Vec3(-20, 0, 0), Vec3(1, 0, 0), 0.0, 100.0, opt);
+    ASSERT_TRUE(t);
+    EXPECT_NEAR(*t, 15.0, 1e-4);
+}
+
+TEST(RenderSphere, MeshAndFunctionAgree) {
+    const Vec3 c(2, -3, 1);
+    const double r = 8.0;
+    RenderScene fieldScene, meshScene;
+    fieldScene.organs.push_back(fieldOrgan("bone", sphereField("bone", c, r)));
+    const double voxel = 0.15;
+    meshScene.organs.push_back(meshOrgan("bone", sphereMesh(c, r, voxel)));
+    // Odd size so that the centre pixel's ray passes through the sphere's centre.
+    const Camera cam = lookAtCamera(c + Vec3(0, 0, -60), c, Vec3(0, -1, 0), 30.0, 201, 201);
+    const RenderImage f = renderScene(fieldScene, cam, fastOptions());
+    const RenderImage m = renderScene(meshScene, cam, fastOptions());
+    const ImageComparison cmp = compareRenders(m, f);
+    EXPECT_GT(cmp.coveredBoth, 5000u);
+    EXPECT_LT(cmp.silhouetteMismatchPercent, 0.5);
+    EXPECT_LT(cmp.meanDepthDifference, 0.02);
+    const size_t centre = f.index(100, 100);
+    EXPECT_NEAR(f.depth[centre], 60.0 - r, 1e-3);
+    EXPECT_NEAR(m.depth[centre], 60.0 - r, 0.1 * voxel);
+    EXPECT_EQ(f.organ[centre], 0);
+    EXPECT_EQ(f.organ[0], -1);
+    EXPECT_TRUE(std::isinf(f.depth[0]));
+    // Background colour at a corner, something brighter/different at the centre.
+    EXPECT_NE(f.rgb[3 * centre], f.rgb[0]);
+}
+
+TEST(RenderSphere, ReversedMeshWindingRendersTheSame) {
+    const Vec3 c(0, 0, 0);
+    TriangleMesh mesh = sphereMesh(c, 5.0, 0.25);
+    TriangleMesh reversed = mesh;
+    for (auto& t : reversed.triangles) std::swap(t[1], t[2]);
+    for (auto& n : reversed.normals) n = -n;
+    RenderScene a, b;
+    a.organs.push_back(meshOrgan("bone", mesh));
+    b.organs.push_back(meshOrgan("bone", reversed));
+    const Camera cam = lookAtCamera(Vec3(0, 0, -40), c, Vec3(0, -1, 0), 30.0, 64, 64);
+    const RenderImage ia = renderScene(a, cam, fastOptions());
+    const RenderImage ib = renderScene(b, cam, fastOptions());
+    const ImageComparison cmp = compareRenders(ia, ib);
+    EXPECT_EQ(cmp.coveredOnlyA + cmp.coveredOnlyB, 0u);
+    EXPECT_GT(cmp.coveredBoth, 300u);
+    EXPECT_EQ(ia.rgb, ib.rgb);
+}
+
+TEST(RenderTransparency, InnerSphereShowsThroughSemiTransparentSkin) {
+    const Vec3 c(0, 0, 0);
+    const Camera cam = lookAtCamera(Vec3(0, 0, -50), c, Vec3(0, -1, 0), 30.0, 65, 65);
+    auto render = [&](double opacity, bool withBone) {
+        RenderScene s;
+        if (withBone) s.organs.push_back(fieldOrgan("bone", sphereField("bone", c, 4.0)));
+        s.organs.push_back(fieldOrgan("skin", sphereField("skin", c, 9.0), opacity));
+        return renderScene(s, cam, RenderOptions{});
+    };
+    const RenderImage opaque = render(1.0, true);
+    const RenderImage half = render(0.5, true);
+    const RenderImage skinOnly = render(0.5, false);
+    const size_t i = opaque.index(32, 32);
+    // First surface is the skin either way (organ index 1) at the skin's depth.
+    EXPECT_EQ(opaque.organ[i], 1);
+    EXPECT_EQ(half.organ[i], 1);
+    EXPECT_NEAR(half.depth[i], 41.0, 1e-3);
+    const auto colourDiff = [&](const RenderImage& a, const RenderImage& b) {
+        int d = 0;
+        for (int ch = 0; ch < 3; ++ch) d += std::abs(int(a.rgb[3 * i + ch]) - int(b.rgb[3 * i + ch]));
+        return d;
+    };
+    EXPECT_GT(colourDiff(opaque, half), 15);
+    EXPECT_GT(colourDiff(half, skinOnly), 15); // the bone, not the background, is behind the skin
+    // At opacity 1 the bone is invisible: same pixel as a skin-only opaque render.
+    RenderScene s;
+    s.organs.push_back(fieldOrgan("skin", sphereField("skin", c, 9.0), 1.0));
+    s.organs.push_back(fieldOrgan("bone", sphereField("bone", c, 4.0))); // order irrelevant
+    const RenderImage skinFirst = renderScene(s, cam, RenderOptions{});
+    EXPECT_EQ(colourDiff(opaque, skinFirst), 0);
+}
+
+TEST(RenderCamera, PresetsFrameTheBoundsAndOrientTheHand) {
+    Aabb hand;
+    hand.expand(Vec3(-45, -190, -18));
+    hand.expand(Vec3(55, 5, 22));
+    for (const auto& name : cameraPresetNames()) {
+        for (auto [w, h] : {std::pair{320, 240}, std::pair{200, 400}}) {
+            const Camera cam = cameraPreset(name, hand, w, h);
+            double maxFill = 0.0;
+            for (int k = 0; k < 8; ++k) {
+                const Vec3 p((k & 1) ? hand.hi.x() : hand.lo.x(), (k & 2) ? hand.hi.y() : hand.lo.y(),
+                             (k & 4) ? hand.hi.z() : hand.lo.z());
+                double px, py;
+                ASSERT_TRUE(cam.project(p, px, py)) << name;
+                EXPECT_GE(px, 0.0) << name;
+                EXPECT_LE(px, w) << name;
+                EXPECT_GE(py, 0.0) << name;
+                EXPECT_LE(py, h) << name;
+                maxFill = std::max({maxFill, std::abs(px - 0.5 * w) / (0.5 * w),
+                                    std::abs(py - 0.5 * h) / (0.5 * h)});
+            }
+            EXPECT_GT(maxFill, 0.9) << name << ": framing is not tight";
+            // Fingers (-Y) point up in the image.
+            double cx, cy, fx, fy;
+            ASSERT_TRUE(cam.project(hand.center(), cx, cy));
+            ASSERT_TRUE(cam.project(hand.center() + Vec3(0, -10, 0), fx, fy));
+            EXPECT_LT(fy, cy - 1.0) << name;
+        }
+    }
+    const Camera palmar = cameraPreset("palmar", hand, 100, 100);
+    const Camera dorsal = cameraPreset("dorsal", hand, 100, 100);
+    EXPECT_GT(palmar.forward().z(), 0.99); // looks from -Z toward +Z
+    EXPECT_LT(dorsal.forward().z(), -0.99);
+    EXPECT_LT(cameraPreset("radial", hand, 100, 100).forward().x(), -0.99); // from +X
+    EXPECT_GT(cameraPreset("ulnar", hand, 100, 100).forward().x(), 0.99);
+    // Thumb side (+X) is on the right seen from the palm, on the left seen from the back.
+    EXPECT_GT(palmar.right().x(), 0.99);
+    EXPECT_LT(dorsal.right().x(), -0.99);
+    try {
+        cameraPreset("sideways", hand, 100, 100);
+        FAIL() << "no error for an unknown view";
+    } catch (const Error& e) {
+        const std::string msg = e.what();
+        EXPECT_NE(msg.find("sideways"), std::string::npos);
+        for (const auto& name : cameraPresetNames()) EXPECT_NE(msg.find(name), std::string::npos);
+    }
+    EXPECT_THROW(cameraPreset("palmar", Aabb(), 10, 10), Error);
+    EXPECT_THROW(lookAtCamera(Vec3(0, 0, 0), Vec3(0, 1, 0), Vec3(0, 1, 0), 30, 10, 10), Error);
+}
+
+TEST(RenderCamera, ProjectInvertsRayDirection) {
+    const Camera cam = lookAtCamera(Vec3(10, 20, -80), Vec3(0, -50, 0), Vec3(0, -1, 0), 40, 300, 200);
+    for (double px : {0.5, 77.25, 299.5})
+        for (double py : {0.5, 100.0, 199.5}) {
+            const Vec3 p = cam.eye + 123.0 * cam.rayDirection(px, py);
+            double qx, qy;
+            ASSERT_TRUE(cam.project(p, qx, qy));
+            EXPECT_NEAR(qx, px, 1e-9);
+            EXPECT_NEAR(qy, py, 1e-9);
+        }
+}
+
+TEST(RenderPng, RoundTripKeepsPixels) {
+    const std::string dir = test::scratchDir("render_png");
+    std::mt19937 rng(3);
+    for (int channels : {3, 4}) {
+        PngImage img;
+        img.width = 37;
+        img.height = 21;
+        img.channels = channels;
+        img.pixels.resize(size_t(37) * 21 * channels);
+        for (auto& b : img.pixels) b = uint8_t(rng() & 0xFF);
+        const std::string path = dir + "/img" + std::to_string(channels) + ".png";
+        writePng(path, img);
+        const PngImage back = readPng(path, channels);
+        EXPECT_EQ(back.width, 37);
+        EXPECT_EQ(back.height, 21);
+        EXPECT_EQ(back.pixels, img.pixels);
+    }
+    // Only the final files: no temporaries left behind.
+    size_t files = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) (void)e, ++files;
+    EXPECT_EQ(files, 2u);
+    EXPECT_THROW(readPng(dir + "/missing.png"), Error);
+    std::ofstream(dir + "/bad.png") << "not a png";
+    EXPECT_THROW(readPng(dir + "/bad.png"), Error);
+    PngImage bad;
+    bad.width = 2;
+    bad.height = 2;
+    EXPECT_THROW(writePng(dir + "/x.png", bad), Error);
+}
+
+TEST(RenderCompare, MetricsFollowTheirDefinitions) {
+    RenderImage a, b;
+    a.width = b.width = 10;
+    a.height = b.height = 10;
+    a.rgb.assign(300, 0);
+    b.rgb = a.rgb;
+    a.depth.assign(100, std::numeric_limits<double>::infinity());
+    b.depth = a.depth;
+    a.organ.assign(100, -1);
+    b.organ = a.organ;
+    for (int i = 0; i < 30; ++i) a.organ[i] = 0, a.depth[i] = 10.0;       // a covers 0..29
+    for (int i = 20; i < 40; ++i) b.organ[i] = 0, b.depth[i] = 10.0 + 0.01 * (i - 20); // b 20..39
+    const ImageComparison c = compareRenders(a, b);
+    EXPECT_EQ(c.coveredBoth, 10u);
+    EXPECT_EQ(c.coveredOnlyA, 20u);
+    EXPECT_EQ(c.coveredOnlyB, 10u);
+    EXPECT_NEAR(c.silhouetteMismatchPercent, 100.0 * 30 / 40, 1e-12);
+    EXPECT_NEAR(c.silhouetteMismatchPercentOfImage, 30.0, 1e-12);
+    EXPECT_NEAR(c.maxDepthDifference, 0.09, 1e-12);
+    EXPECT_NEAR(c.meanDepthDifference, 0.045, 1e-12);
+    const PngImage d = diffImage(a, b, 0.1);
+    EXPECT_EQ(d.at(0, 0)[0], 230);  // only a: red
+    EXPECT_EQ(d.at(5, 3)[2], 230);  // only b (index 35): blue
+    EXPECT_EQ(d.at(9, 9)[0], 255);  // neither: white
+    b.width = 11;
+    EXPECT_THROW(compareRenders(a, b), Error);
+}
+
+TEST(RenderDemo, FingerRendersBothWaysAndAgrees) {
+    const auto organs = fingerDemoOrgans();
+    ASSERT_EQ(organs.size(), 4u);
+    std::vector<TriangleMesh> meshes;
+    for (const auto& o : organs) meshes.push_back(marchingTetrahedra(*denseLevelSet(o, 0.25)));
+    Aabb bounds;
+    for (const auto& o : organs) bounds.expand(o.bounds());
+    RenderOptions opt = fastOptions();
+    const auto results = validateRenders(organs, meshes, {"palmar", "radial"}, bounds, 96, 160, opt);
+    ASSERT_EQ(results.size(), 8u);
+    for (const auto& v : results) {
+        EXPECT_GT(v.comparison.coveredBoth, 50u) << v.organ << " " << v.view;
+        EXPECT_LT(v.comparison.silhouetteMismatchPercent, 3.0) << v.organ << " " << v.view;
+        EXPECT_LT(v.comparison.meanDepthDifference, 0.05) << v.organ << " " << v.view;
+    }
+    const std::string dir = test::scratchDir("render_validate");
+    writeValidation(dir, results);
+    EXPECT_TRUE(std::filesystem::exists(dir + "/validation.json"));
+    EXPECT_TRUE(std::filesystem::exists(dir + "/tendon_palmar_diff.png"));
+    const PngImage back = readPng(dir + "/bone_radial_field.png");
+    EXPECT_EQ(back.width, 96);
+    EXPECT_EQ(back.height, 160);
+}
+
+int runCli(const std::string& args, const std::string& errFile) {
+    const int rc = std::system((test::cliPath() + " " + args + " >/dev/null 2>" + errFile).c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string slurp(const std::string& path) {
+    std::ifstream in(path);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(RenderCli, RendersVdbAndReportsErrorsInOneLine) {
+    openvdb::initialize();
+    const std::string dir = test::scratchDir("render_cli");
+    auto bone = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(6.0f, openvdb::Vec3f(0, -20, 0),
+                                                                        0.3f, 3.0f);
+    bone->setName("bone");
+    auto skin = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(10.0f, openvdb::Vec3f(0, -20, 0),
+                                                                        0.3f, 3.0f);
+    skin->setName("skin");
+    openvdb::io::File(dir + "/hand.vdb").write({bone, skin});
+    const std::string err = dir + "/err.txt";
+
+    ASSERT_EQ(runCli("render --vdb " + dir + "/hand.vdb --view dorsal --out " + dir +
+                         "/out.png --width 64 --height 48 --skin-opacity 0.4",
+                     err),
+              0)
+        << slurp(err);
+    const PngImage img = readPng(dir + "/out.png");
+    EXPECT_EQ(img.width, 64);
+    EXPECT_EQ(img.height, 48);
+
+    EXPECT_EQ(runCli("render --vdb " + dir + "/nope.vdb --view palmar --out " + dir + "/x.png", err), 1);
+    std::string msg = slurp(err);
+    EXPECT_NE(msg.find("nope.vdb"), std::string::npos) << msg;
+    EXPECT_EQ(std::count(msg.begin(), msg.end(), '\n'), 1) << msg;
+
+    EXPECT_EQ(runCli("render --vdb " + dir + "/hand.vdb --organs bone,muscle --view palmar --out " +
+                         dir + "/x.png",
+                     err),
+              1);
+    msg = slurp(err);
+    EXPECT_NE(msg.find("muscle"), std::string::npos) << msg;
+
+    std::ofstream(dir + "/corrupt.vdb") << "garbage";
+    EXPECT_EQ(runCli("render --vdb " + dir + "/corrupt.vdb --out " + dir + "/x.png", err), 1);
+    EXPECT_EQ(runCli("render --vdb " + dir + "/hand.vdb --view sideways --out " + dir + "/x.png", err), 1);
+    EXPECT_NE(slurp(err).find("three-quarter"), std::string::npos);
+    EXPECT_FALSE(std::filesystem::exists(dir + "/x.png"));
+}
+
+} // namespace
+} // namespace handvdb
