@@ -95,6 +95,40 @@ TEST(RenderMarch, RayGrazingThinTendonStillHits) {
     EXPECT_FALSE(embree.intersect(Vec3(0, r + 0.1, -30), Vec3(0, 0, 1), 0.0, 1e9));
 }
 
+/// A function that is not a distance: |value| overestimates it by up to `factor` far from the
+/// surface (exact at it), like the HRBFs away from their centres.
+class OverestimatingPrimitive : public FieldPrimitive {
+  public:
+    OverestimatingPrimitive(FieldPrimitivePtr inner, double factor) : inner_(inner), factor_(factor) {}
+    Aabb bounds() const override { return inner_->bounds(); }
+    double value(const Vec3& p) const override {
+        const double d = inner_->value(p);
+        return d * (1.0 + (factor_ - 1.0) * std::min(1.0, std::abs(d)));
+    }
+
+  private:
+    FieldPrimitivePtr inner_;
+    double factor_;
+};
+
+TEST(RenderMarch, OverestimatingFunctionStillHitsThinTendon) {
+    const double r = 0.6, offset = r - 0.1;
+    const auto capsule = std::make_shared<const CapsulePrimitive>(Vec3(-10, 0, 0), Vec3(10, 0, 0), r, 4.0);
+    const OverestimatingPrimitive prim(capsule, 1.9); // below 1 / stepFraction = 2
+    FieldMarchOptions opt;
+    int hits = 0;
+    for (int k = 0; k < 200; ++k) {
+        // Oblique rays too, so that the approach is long and the steps large.
+        const Vec3 o(-3.0 + 0.031 * k, offset, -4.3 - 0.0071 * k);
+        const Vec3 d = Vec3(0.02 * (k % 7), 0, 1).normalized();
+        const auto t = firstFieldCrossing(prim, o, d, 0.0, 100.0, opt);
+        if (!t) continue;
+        ++hits;
+        EXPECT_LT(std::abs(capsule->value(o + *t * d)), 1e-4);
+    }
+    EXPECT_EQ(hits, 200);
+}
+
 TEST(RenderMarch, UnionHasNoInnerSurfaces) {
     // Two overlapping balls in one organ: a ray starting inside A must not stop at B's surface
     // where it lies inside A, but at B's surface once outside... here B's entry is inside A.

@@ -145,7 +145,6 @@ EmbreeScene::EmbreeScene(const RenderScene& scene, const FieldMarchOptions& marc
     rtcSetDeviceErrorFunction(im.device, deviceError, &im.error);
     im.scene = rtcNewScene(im.device);
     rtcSetSceneFlags(im.scene, RTC_SCENE_FLAG_ROBUST);
-    rtcSetSceneBuildQuality(im.scene, RTC_BUILD_QUALITY_HIGH);
 
     // Reserve first: the callbacks keep pointers into these vectors.
     size_t nMesh = 0, nField = 0;
@@ -179,19 +178,22 @@ EmbreeScene::EmbreeScene(const RenderScene& scene, const FieldMarchOptions& marc
             m.triangles = src.triangles;
             if (meshVolume(src) < 0.0)
                 for (auto& tri : m.triangles) std::swap(tri[1], tri[2]);
-            TriangleMesh oriented;
-            oriented.vertices = m.vertices;
-            oriented.triangles = m.triangles;
-            const std::vector<Vec3> area = areaWeightedNormals(oriented);
             if (src.normals.size() == src.vertices.size()) {
                 // Trust given normals only when they agree with the winding overall.
                 double agree = 0.0;
-                for (size_t v = 0; v < area.size(); ++v) agree += area[v].dot(src.normals[v]);
+                for (const auto& tri : m.triangles) {
+                    const Vec3 face = (m.vertices[tri[1]] - m.vertices[tri[0]])
+                                          .cross(m.vertices[tri[2]] - m.vertices[tri[0]]);
+                    agree += face.dot(src.normals[tri[0]]);
+                }
                 m.normals = src.normals;
                 if (agree < 0.0)
                     for (auto& n : m.normals) n = -n;
             } else {
-                m.normals = area;
+                TriangleMesh oriented;
+                oriented.vertices = m.vertices;
+                oriented.triangles = m.triangles;
+                m.normals = areaWeightedNormals(oriented);
             }
             RTCGeometry geom = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_TRIANGLE);
             auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(

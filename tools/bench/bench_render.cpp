@@ -5,7 +5,10 @@
 
 #include "polygonize/MarchingTetrahedra.h"
 #include "render/DemoScene.h"
+#include "render/EmbreeScene.h"
 #include "render/Renderer.h"
+
+#include <algorithm>
 
 namespace {
 using namespace handvdb;
@@ -33,12 +36,17 @@ bench::Registration reg("render_rays", [](const bench::Options& opt, nlohmann::j
     out["mesh_triangles"] = triangles;
     out["field_primitives"] = primitives;
     for (auto [name, scene] : {std::pair{"mesh", &meshScene}, std::pair{"field", &fieldScene}}) {
+        // renderScene builds the BVH each call: time the build alone and report ray rates net of it.
+        const double tBuild =
+            bench::bestSeconds([&] { EmbreeScene embree(*scene, primary.march); }, 3);
         const double tPrimary = bench::bestSeconds([&] { renderScene(*scene, cam, primary); }, 3);
         const double tShaded = bench::bestSeconds([&] { renderScene(*scene, cam, shaded); }, 1);
-        out[std::string(name) + "_primary_rays_per_second"] = pixels / tPrimary;
-        out[std::string(name) + "_primary_seconds"] = tPrimary;
-        out[std::string(name) + "_shaded_pixels_per_second"] = pixels / tShaded;
-        out[std::string(name) + "_shaded_seconds"] = tShaded;
+        const std::string n = name;
+        out[n + "_build_seconds"] = tBuild;
+        out[n + "_primary_seconds"] = tPrimary;
+        out[n + "_primary_rays_per_second"] = pixels / std::max(1e-9, tPrimary - tBuild);
+        out[n + "_shaded_seconds"] = tShaded;
+        out[n + "_shaded_pixels_per_second"] = pixels / std::max(1e-9, tShaded - tBuild);
     }
 });
 } // namespace
