@@ -105,82 +105,138 @@ const Tables& tables() {
 
 // ---------------------------------------------------------------------------------------------
 
-constexpr int kLeafDim = 8;                  // openvdb::FloatTree leaf nodes are 8^3
-constexpr int kBlockDim = kLeafDim + 3;      // values at leaf-local -1..9 (gradients need +-1)
-constexpr int kLatticeDim = kLeafDim + 1;    // edge lower ends at leaf-local 0..8
-constexpr double kEdgeMargin = 1e-3;         // vertices stay this fraction away from edge ends
+constexpr int kLeafDim = 8;               // openvdb::FloatTree leaf nodes are 8^3
+constexpr int kBlockDim = kLeafDim + 3;   // values at leaf-local -1..9 (gradients need +-1)
+constexpr int kLatticeDim = kLeafDim + 1; // edge lower ends at leaf-local 0..8
+constexpr double kEdgeMargin = 1e-3;      // vertices stay this fraction away from edge ends
+constexpr int kKeyBits = 20;              // per axis in a packed edge key
 
 /// A vertex on an edge that cubes of other leaves may use too.
 struct SharedVertex {
-    int32_t x, y, z; ///< global lattice coordinate of the edge's lower end
-    uint32_t axisSet;
+    uint64_t edge; ///< packed (lower lattice point - key origin, axis set)
     uint32_t leaf;
-    uint32_t local;
+    uint32_t local; ///< the leaf's vertex number, in creation order
     bool operator<(const SharedVertex& o) const {
-        return std::tie(x, y, z, axisSet, leaf) < std::tie(o.x, o.y, o.z, o.axisSet, o.leaf);
-    }
-    bool sameEdge(const SharedVertex& o) const {
-        return x == o.x && y == o.y && z == o.z && axisSet == o.axisSet;
+        return edge < o.edge || (edge == o.edge && leaf < o.leaf);
     }
 };
 
-struct LeafMesh {
-    std::vector<Vec3> vertices;
-    std::vector<Vec3> normals;
-    std::vector<std::array<uint32_t, 3>> triangles; // leaf-local vertex indices
+/// Pass 1 result of one leaf: how much it makes, and its vertices that others may share.
+struct LeafCount {
+    uint32_t vertices = 0;
+    size_t triangles = 0;
     std::vector<SharedVertex> shared;
-    std::vector<uint32_t> global; // leaf-local -> output index (filled by the merge)
-    std::vector<char> isAlias;    // another leaf owns this vertex
+    std::vector<uint16_t> cubes; ///< leaf offsets of the cubes the surface crosses, for pass 2
+};
+
+/// Pass 2 input of one leaf: where its output goes.
+struct LeafPlan {
+    size_t firstVertex = 0;   ///< output index of the leaf's first own vertex
+    size_t firstTriangle = 0;
+    std::vector<std::pair<uint32_t, uint32_t>> aliases; ///< (local, output index of the owner), by local
 };
 
 inline int blockIndex(int x, int y, int z) {
     return ((x + 1) * kBlockDim + (y + 1)) * kBlockDim + (z + 1);
 }
 
+/// Marches the cubes of one mask leaf. Both passes visit cubes, polygons and new vertices in the
+/// same order, so pass 1's vertex numbers are pass 2's.
 class LeafPolygonizer {
   public:
-    LeafPolygonizer(const openvdb::FloatGrid& grid, const MarchingTetrahedraOptions& options)
+    LeafPolygonizer(const openvdb::FloatGrid& grid, const MarchingTetrahedraOptions& options,
+                    const openvdb::Coord& keyOrigin, bool mirrored, TriangleMesh* mesh)
         : acc_(grid.getConstAccessor()), map_(grid.transform().baseMap()), options_(options),
-          iso_(float(options.isoValue)) {}
+          iso_(float(options.isoValue)), keyOrigin_(keyOrigin), mirrored_(mirrored), mesh_(mesh) {
+        // Linear maps (all the pipeline makes) skip the virtual calls: world = A * index + b, and
+        // world gradients are A^-T times index gradients.
+        linear_ = map_->isLinear();
+        if (linear_) {
+            const openvdb::Vec3d o = map_->applyMap(openvdb::Vec3d(0, 0, 0));
+            offset_ = Vec3(o.x(), o.y(), o.z());
+            for (int a = 0; a < 3; ++a) {
+                openvdb::Vec3d e(0, 0, 0);
+                e[a] = 1;
+                const openvdb::Vec3d c = map_->applyMap(e) - o;
+                indexToWorld_.col(a) = Vec3(c.x(), c.y(), c.z());
+            }
+            gradientToWorld_ = indexToWorld_.inverse().transpose();
+        }
+    }
 
-    void run(const openvdb::MaskTree::LeafNodeType& maskLeaf, uint32_t leafId, LeafMesh& out) {
-        origin_ = maskLeaf.origin();
+    /// Pass 1: counts vertices and triangles and lists the leaf's shared vertices.
+    void count(const openvdb::MaskTree::LeafNodeType& leaf, uint32_t leafId, LeafCount& out) {
+        count_ = &out;
+        plan_ = nullptr;
         leafId_ = leafId;
-        out_ = &out;
+        march(leaf);
+    }
+
+    /// Pass 2: writes the leaf's own vertices and all its triangles into the mesh.
+    void emit(const openvdb::MaskTree::LeafNodeType& leaf, const LeafCount& count, const LeafPlan& plan) {
+        count_ = nullptr;
+        plan_ = &plan;
+        nextOwn_ = plan.firstVertex;
+        nextTriangle_ = plan.firstTriangle;
+        nextAlias_ = 0;
+        origin_ = leaf.origin();
         fillBlock();
-        vertexOf_.fill(-1);
-        const Tables& tab = tables();
-        for (auto it = maskLeaf.cbeginValueOn(); it; ++it) {
-            const openvdb::Index off = it.pos();
-            const int x = int(off >> 6), y = int((off >> 3) & 7), z = int(off & 7);
-            int caseId = 0;
-            for (int b = 0; b < 8; ++b)
-                if (block_[blockIndex(x + (b & 1), y + ((b >> 1) & 1), z + ((b >> 2) & 1))] < iso_)
-                    caseId |= 1 << b;
-            if (caseId == 0 || caseId == 255) continue;
+        ++stamp_;
+        localCount_ = 0;
+        for (uint16_t off : count.cubes) cube(off);
+    }
+
+  private:
+    void march(const openvdb::MaskTree::LeafNodeType& leaf) {
+        origin_ = leaf.origin();
+        fillBlock();
+        ++stamp_;
+        localCount_ = 0;
+        for (auto it = leaf.cbeginValueOn(); it; ++it) cube(uint16_t(it.pos()));
+        count_->vertices = localCount_;
+    }
+
+    /// The polygons of the cube at leaf offset `off` (x * 64 + y * 8 + z).
+    void cube(uint16_t off) {
+        const int x = off >> 6, y = (off >> 3) & 7, z = off & 7;
+        int caseId = 0;
+        for (int b = 0; b < 8; ++b)
+            if (block_[blockIndex(x + (b & 1), y + ((b >> 1) & 1), z + ((b >> 2) & 1))] < iso_)
+                caseId |= 1 << b;
+        if (caseId == 0 || caseId == 255) return;
+        if (count_) count_->cubes.push_back(off);
+        {
+            const Tables& tab = tables();
             const CubeCase& cc = tab.cases[caseId];
             for (int k = 0; k < cc.count; ++k) {
                 const CasePolygon& poly = cc.polygons[k];
                 uint32_t v[4];
                 for (int i = 0; i < poly.size; ++i) v[i] = vertex(x, y, z, tab.edges[poly.edges[i]]);
-                if (poly.size == 3) {
-                    out.triangles.push_back({v[0], v[1], v[2]});
+                if (count_) {
+                    count_->triangles += poly.size - 2;
+                } else if (poly.size == 3) {
+                    addTriangle(v[0], v[1], v[2]);
                 } else {
                     // Split the quad along its shorter diagonal (better-shaped triangles).
-                    const auto& P = out.vertices;
+                    const auto& P = positions_;
                     if ((P[v[0]] - P[v[2]]).squaredNorm() <= (P[v[1]] - P[v[3]]).squaredNorm()) {
-                        out.triangles.push_back({v[0], v[1], v[2]});
-                        out.triangles.push_back({v[0], v[2], v[3]});
+                        addTriangle(v[0], v[1], v[2]);
+                        addTriangle(v[0], v[2], v[3]);
                     } else {
-                        out.triangles.push_back({v[1], v[2], v[3]});
-                        out.triangles.push_back({v[1], v[3], v[0]});
+                        addTriangle(v[1], v[2], v[3]);
+                        addTriangle(v[1], v[3], v[0]);
                     }
                 }
             }
         }
     }
 
-  private:
+    void addTriangle(uint32_t a, uint32_t b, uint32_t c) {
+        auto& t = mesh_->triangles[nextTriangle_++];
+        t = {global_[a], global_[b], global_[c]};
+        if (mirrored_) std::swap(t[1], t[2]);
+    }
+
     /// Copies the values at leaf-local -1..9 from the up to 27 leaves around, or their tiles.
     void fillBlock() {
         for (int dx = -1; dx <= 1; ++dx)
@@ -195,19 +251,27 @@ class LeafPolygonizer {
                     const openvdb::Coord nOrigin =
                         origin_ + openvdb::Coord(dx * kLeafDim, dy * kLeafDim, dz * kLeafDim);
                     const auto* leaf = acc_.probeConstLeaf(nOrigin);
-                    const float tile = leaf ? 0.0f : acc_.getValue(nOrigin);
+                    if (!leaf) {
+                        const float tile = acc_.getValue(nOrigin);
+                        for (int x = lo[0]; x <= hi[0]; ++x)
+                            for (int y = lo[1]; y <= hi[1]; ++y)
+                                for (int z = lo[2]; z <= hi[2]; ++z) block_[blockIndex(x, y, z)] = tile;
+                        continue;
+                    }
+                    const float* values = leaf->buffer().data();
                     for (int x = lo[0]; x <= hi[0]; ++x)
                         for (int y = lo[1]; y <= hi[1]; ++y)
-                            for (int z = lo[2]; z <= hi[2]; ++z) {
-                                float v = tile;
-                                if (leaf) {
-                                    const int lx = x - dx * kLeafDim, ly = y - dy * kLeafDim,
-                                              lz = z - dz * kLeafDim;
-                                    v = leaf->getValue(openvdb::Index((lx << 6) | (ly << 3) | lz));
-                                }
-                                block_[blockIndex(x, y, z)] = v;
-                            }
+                            for (int z = lo[2]; z <= hi[2]; ++z)
+                                block_[blockIndex(x, y, z)] =
+                                    values[((x - dx * kLeafDim) << 6) | ((y - dy * kLeafDim) << 3) |
+                                           (z - dz * kLeafDim)];
                 }
+    }
+
+    openvdb::Vec3d toWorld(const openvdb::Vec3d& pIndex) const {
+        if (!linear_) return map_->applyMap(pIndex);
+        const Vec3 w = indexToWorld_ * Vec3(pIndex.x(), pIndex.y(), pIndex.z()) + offset_;
+        return openvdb::Vec3d(w.x(), w.y(), w.z());
     }
 
     Vec3 indexGradient(int x, int y, int z) const {
@@ -216,13 +280,34 @@ class LeafPolygonizer {
                           block_[blockIndex(x, y, z + 1)] - block_[blockIndex(x, y, z - 1)]);
     }
 
-    /// Index of the vertex on the cube edge `e` of the cube at leaf-local (cx, cy, cz).
+    /// Leaf-local number of the vertex on cube edge `e` of the cube at leaf-local (cx, cy, cz).
     uint32_t vertex(int cx, int cy, int cz, const CubeEdge& e) {
         const int x = cx + (e.lower & 1), y = cy + ((e.lower >> 1) & 1), z = cz + ((e.lower >> 2) & 1);
         const int slot = ((x * kLatticeDim + y) * kLatticeDim + z) * 7 + (e.axisSet - 1);
-        if (vertexOf_[slot] >= 0) return uint32_t(vertexOf_[slot]);
-
+        if (slotStamp_[slot] == stamp_) return vertexOf_[slot];
+        const uint32_t local = localCount_++;
+        slotStamp_[slot] = stamp_;
+        vertexOf_[slot] = local;
         const int sx = e.axisSet & 1, sy = (e.axisSet >> 1) & 1, sz = (e.axisSet >> 2) & 1;
+
+        if (count_) {
+            // The cubes around the edge have origins o with o_a = p_a on the axes in S and
+            // o_a in {p_a - 1, p_a} on the others; the vertex is private to this leaf only when
+            // all of them lie in it.
+            const int p[3] = {x, y, z}, s[3] = {sx, sy, sz};
+            bool own = true;
+            for (int a = 0; a < 3; ++a) own = own && p[a] >= 1 - s[a] && p[a] <= kLeafDim - 1;
+            if (!own) {
+                const uint64_t gx = uint64_t(origin_.x() + x - keyOrigin_.x()),
+                               gy = uint64_t(origin_.y() + y - keyOrigin_.y()),
+                               gz = uint64_t(origin_.z() + z - keyOrigin_.z());
+                const uint64_t key =
+                    (((gx << kKeyBits | gy) << kKeyBits | gz) << 3) | uint64_t(e.axisSet);
+                count_->shared.push_back({key, leafId_, local});
+            }
+            return local;
+        }
+
         const double v0 = block_[blockIndex(x, y, z)], v1 = block_[blockIndex(x + sx, y + sy, z + sz)];
         double t = (double(iso_) - v0) / (v1 - v0);
         // Values equal to the iso value are outside, so t may reach 1: keep the vertex inside the
@@ -231,47 +316,69 @@ class LeafPolygonizer {
         if (!(t < 1.0 - kEdgeMargin)) t = 1.0 - kEdgeMargin;
         const openvdb::Vec3d pIndex(origin_.x() + x + t * sx, origin_.y() + y + t * sy,
                                     origin_.z() + z + t * sz);
-        const openvdb::Vec3d pWorld = map_->applyMap(pIndex);
-        const uint32_t id = uint32_t(out_->vertices.size());
-        out_->vertices.emplace_back(pWorld.x(), pWorld.y(), pWorld.z());
+        const openvdb::Vec3d pWorld = toWorld(pIndex);
+        if (positions_.size() <= local) {
+            positions_.resize(2 * local + 64);
+            global_.resize(2 * local + 64);
+        }
+        positions_[local] = Vec3(pWorld.x(), pWorld.y(), pWorld.z());
+
+        const auto& aliases = plan_->aliases;
+        if (nextAlias_ < aliases.size() && aliases[nextAlias_].first == local) {
+            global_[local] = aliases[nextAlias_++].second; // another leaf writes it
+            return local;
+        }
+        const size_t id = nextOwn_++;
+        global_[local] = uint32_t(id);
+        mesh_->vertices[id] = positions_[local];
         if (options_.computeNormals) {
             const Vec3 g = (1.0 - t) * indexGradient(x, y, z) + t * indexGradient(x + sx, y + sy, z + sz);
-            const openvdb::Vec3d gw = map_->applyIJT(openvdb::Vec3d(g.x(), g.y(), g.z()), pIndex);
-            Vec3 n(gw.x(), gw.y(), gw.z());
+            Vec3 n;
+            if (linear_) {
+                n = gradientToWorld_ * g;
+            } else {
+                const openvdb::Vec3d gw = map_->applyIJT(openvdb::Vec3d(g.x(), g.y(), g.z()), pIndex);
+                n = Vec3(gw.x(), gw.y(), gw.z());
+            }
             const double len = n.norm();
             if (len > 0.0 && std::isfinite(len)) {
                 n /= len;
             } else {
                 // Flat gradient: the edge direction from the inside end to the outside end.
-                const openvdb::Vec3d d = map_->applyMap(openvdb::Vec3d(pIndex.x() + sx, pIndex.y() + sy,
-                                                                       pIndex.z() + sz)) - pWorld;
+                const openvdb::Vec3d d =
+                    toWorld(openvdb::Vec3d(origin_.x() + x + sx, origin_.y() + y + sy, origin_.z() + z + sz)) -
+                    toWorld(openvdb::Vec3d(origin_.x() + x, origin_.y() + y, origin_.z() + z));
                 n = Vec3(d.x(), d.y(), d.z()).normalized() * (v1 > v0 ? 1.0 : -1.0);
             }
-            out_->normals.push_back(n);
+            mesh_->normals[id] = n;
         }
-        vertexOf_[slot] = int32_t(id);
-
-        // The cubes around the edge have origins o with o_a = p_a on the axes in S and
-        // o_a in {p_a - 1, p_a} on the others; the vertex is private to this leaf only when all
-        // of them lie in it.
-        const int p[3] = {x, y, z}, s[3] = {sx, sy, sz};
-        bool local = true;
-        for (int a = 0; a < 3; ++a) local = local && p[a] >= 1 - s[a] && p[a] <= kLeafDim - 1;
-        if (!local)
-            out_->shared.push_back({origin_.x() + x, origin_.y() + y, origin_.z() + z,
-                                    uint32_t(e.axisSet), leafId_, id});
-        return id;
+        return local;
     }
 
     openvdb::FloatGrid::ConstAccessor acc_;
     openvdb::math::MapBase::ConstPtr map_;
     MarchingTetrahedraOptions options_;
     float iso_;
+    openvdb::Coord keyOrigin_;
+    bool mirrored_;
+    TriangleMesh* mesh_;
+    bool linear_ = false;
+    Mat3 indexToWorld_ = Mat3::Identity(), gradientToWorld_ = Mat3::Identity();
+    Vec3 offset_ = Vec3::Zero();
+
     openvdb::Coord origin_;
     uint32_t leafId_ = 0;
-    LeafMesh* out_ = nullptr;
+    uint32_t localCount_ = 0;
+    LeafCount* count_ = nullptr;
+    const LeafPlan* plan_ = nullptr;
+    size_t nextOwn_ = 0, nextTriangle_ = 0, nextAlias_ = 0;
+    std::vector<Vec3> positions_;   // by local number (pass 2)
+    std::vector<uint32_t> global_;  // local number -> output index (pass 2)
     std::array<float, kBlockDim * kBlockDim * kBlockDim> block_{};
-    std::array<int32_t, kLatticeDim * kLatticeDim * kLatticeDim * 7> vertexOf_{};
+    // Slot (lattice point, axis set) -> local vertex number, valid where the stamp is the leaf's.
+    std::array<uint32_t, kLatticeDim * kLatticeDim * kLatticeDim * 7> vertexOf_{};
+    std::array<uint32_t, kLatticeDim * kLatticeDim * kLatticeDim * 7> slotStamp_{};
+    uint32_t stamp_ = 0;
 };
 
 } // namespace
@@ -290,67 +397,12 @@ TriangleMesh marchingTetrahedra(const openvdb::FloatGrid& grid,
     const size_t leafCount = leafManager.leafCount();
     if (leafCount == 0) return mesh;
 
-    std::vector<LeafMesh> leaves(leafCount);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount, 4), [&](const tbb::blocked_range<size_t>& r) {
-        LeafPolygonizer polygonizer(grid, options);
-        for (size_t i = r.begin(); i != r.end(); ++i)
-            polygonizer.run(leafManager.leaf(i), uint32_t(i), leaves[i]);
-    });
-
-    // Merge. Vertices on leaf-boundary edges exist in several leaves: sort them by edge (ties by
-    // leaf index), the first of each run owns the vertex, the rest become aliases. Output order:
-    // leaf by leaf, each leaf's own vertices in creation order; independent of the thread count.
-    size_t sharedCount = 0;
-    for (const LeafMesh& l : leaves) sharedCount += l.shared.size();
-    std::vector<SharedVertex> shared;
-    shared.reserve(sharedCount);
-    for (LeafMesh& l : leaves) {
-        shared.insert(shared.end(), l.shared.begin(), l.shared.end());
-        l.shared = {};
-        l.isAlias.assign(l.vertices.size(), 0);
-        l.global.assign(l.vertices.size(), 0);
-    }
-    tbb::parallel_sort(shared.begin(), shared.end());
-    std::vector<std::pair<size_t, size_t>> aliases; // (alias entry, owner entry) in `shared`
-    for (size_t i = 0, owner = 0; i < shared.size(); ++i) {
-        if (i > 0 && shared[i].sameEdge(shared[owner])) {
-            leaves[shared[i].leaf].isAlias[shared[i].local] = 1;
-            aliases.emplace_back(i, owner);
-        } else {
-            owner = i;
-        }
-    }
-
-    std::vector<size_t> vertexOffset(leafCount + 1, 0), triangleOffset(leafCount + 1, 0);
-    for (size_t i = 0; i < leafCount; ++i) {
-        const LeafMesh& l = leaves[i];
-        vertexOffset[i + 1] =
-            vertexOffset[i] + size_t(std::count(l.isAlias.begin(), l.isAlias.end(), 0));
-        triangleOffset[i + 1] = triangleOffset[i] + l.triangles.size();
-    }
-    if (vertexOffset[leafCount] >= std::numeric_limits<uint32_t>::max())
-        throw Error("marchingTetrahedra: more than 2^32 vertices");
-
-    mesh.vertices.resize(vertexOffset[leafCount]);
-    if (options.computeNormals) mesh.normals.resize(vertexOffset[leafCount]);
-    mesh.triangles.resize(triangleOffset[leafCount]);
-
-    tbb::parallel_for(size_t(0), leafCount, [&](size_t i) {
-        LeafMesh& l = leaves[i];
-        size_t next = vertexOffset[i];
-        for (size_t v = 0; v < l.vertices.size(); ++v) {
-            if (l.isAlias[v]) continue;
-            l.global[v] = uint32_t(next);
-            mesh.vertices[next] = l.vertices[v];
-            if (options.computeNormals) mesh.normals[next] = l.normals[v];
-            ++next;
-        }
-    });
-    tbb::parallel_for(size_t(0), aliases.size(), [&](size_t k) {
-        const SharedVertex& a = shared[aliases[k].first];
-        const SharedVertex& o = shared[aliases[k].second];
-        leaves[a.leaf].global[a.local] = leaves[o.leaf].global[o.local];
-    });
+    openvdb::CoordBBox bbox;
+    mask.evalLeafBoundingBox(bbox);
+    const openvdb::Coord extent = bbox.dim() + openvdb::Coord(2);
+    if (std::max({extent.x(), extent.y(), extent.z()}) >= (1 << kKeyBits))
+        throw Error("marchingTetrahedra: grid spans more than 2^20 voxels along an axis");
+    const openvdb::Coord keyOrigin = bbox.min();
 
     // A mirroring index-to-world map turns the windings inside out.
     const openvdb::math::Transform& xf = grid.transform();
@@ -360,14 +412,65 @@ TriangleMesh marchingTetrahedra(const openvdb::FloatGrid& grid,
                          jz = xf.indexToWorld(openvdb::Vec3d(0, 0, 1)) - w0;
     const bool mirrored = jx.dot(jy.cross(jz)) < 0.0;
 
-    tbb::parallel_for(size_t(0), leafCount, [&](size_t i) {
-        const LeafMesh& l = leaves[i];
-        size_t next = triangleOffset[i];
-        for (const auto& t : l.triangles) {
-            auto& o = mesh.triangles[next++];
-            o = {l.global[t[0]], l.global[t[1]], l.global[t[2]]};
-            if (mirrored) std::swap(o[1], o[2]);
+    // Pass 1: counts per leaf, and the vertices on edges that several leaves' cubes share.
+    std::vector<LeafCount> counts(leafCount);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount, 8), [&](const tbb::blocked_range<size_t>& r) {
+        LeafPolygonizer polygonizer(grid, options, keyOrigin, mirrored, &mesh);
+        for (size_t i = r.begin(); i != r.end(); ++i)
+            polygonizer.count(leafManager.leaf(i), uint32_t(i), counts[i]);
+    });
+
+    // Each shared vertex belongs to the lowest-numbered leaf that makes it (sorted by edge, ties
+    // by leaf); the others alias it. Output order: leaf by leaf, each leaf's own vertices in
+    // creation order. Nothing here depends on the thread count.
+    size_t sharedCount = 0;
+    for (const LeafCount& c : counts) sharedCount += c.shared.size();
+    std::vector<SharedVertex> shared;
+    shared.reserve(sharedCount);
+    for (LeafCount& c : counts) {
+        shared.insert(shared.end(), c.shared.begin(), c.shared.end());
+        c.shared = {};
+    }
+    tbb::parallel_sort(shared.begin(), shared.end());
+
+    std::vector<std::vector<uint32_t>> aliasLocals(leafCount); // per leaf, ascending after sort
+    std::vector<std::pair<size_t, size_t>> aliasOf;            // (alias entry, owner entry)
+    for (size_t i = 0, owner = 0; i < shared.size(); ++i) {
+        if (i > 0 && shared[i].edge == shared[owner].edge) {
+            aliasLocals[shared[i].leaf].push_back(shared[i].local);
+            aliasOf.emplace_back(i, owner);
+        } else {
+            owner = i;
         }
+    }
+    std::vector<LeafPlan> plans(leafCount);
+    size_t vertexCount = 0, triangleCount = 0;
+    for (size_t i = 0; i < leafCount; ++i) {
+        std::sort(aliasLocals[i].begin(), aliasLocals[i].end());
+        plans[i].firstVertex = vertexCount;
+        plans[i].firstTriangle = triangleCount;
+        vertexCount += counts[i].vertices - aliasLocals[i].size();
+        triangleCount += counts[i].triangles;
+    }
+    if (vertexCount >= std::numeric_limits<uint32_t>::max())
+        throw Error("marchingTetrahedra: more than 2^32 vertices");
+    for (const auto& [aliasEntry, ownerEntry] : aliasOf) {
+        const SharedVertex& a = shared[aliasEntry];
+        const SharedVertex& o = shared[ownerEntry];
+        const auto& skipped = aliasLocals[o.leaf];
+        const size_t before = size_t(std::lower_bound(skipped.begin(), skipped.end(), o.local) - skipped.begin());
+        plans[a.leaf].aliases.emplace_back(a.local, uint32_t(plans[o.leaf].firstVertex + o.local - before));
+    }
+    for (LeafPlan& p : plans) std::sort(p.aliases.begin(), p.aliases.end());
+
+    // Pass 2: every leaf writes its own vertices and its triangles in place.
+    mesh.vertices.resize(vertexCount);
+    if (options.computeNormals) mesh.normals.resize(vertexCount);
+    mesh.triangles.resize(triangleCount);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount, 8), [&](const tbb::blocked_range<size_t>& r) {
+        LeafPolygonizer polygonizer(grid, options, keyOrigin, mirrored, &mesh);
+        for (size_t i = r.begin(); i != r.end(); ++i)
+            polygonizer.emit(leafManager.leaf(i), counts[i], plans[i]);
     });
     return mesh;
 }
