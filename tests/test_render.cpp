@@ -14,6 +14,7 @@
 #include "render/Validation.h"
 
 #include <openvdb/io/File.h>
+#include <tbb/global_control.h>
 #include <openvdb/tools/LevelSetSphere.h>
 
 #include <cmath>
@@ -221,6 +222,24 @@ TEST(RenderTransparency, InnerSphereShowsThroughSemiTransparentSkin) {
     EXPECT_EQ(colourDiff(opaque, skinFirst), 0);
 }
 
+TEST(RenderDeterminism, SameImageForAnyThreadCount) {
+    auto organs = fingerDemoOrgans();
+    RenderScene scene;
+    for (const auto& o : organs) scene.organs.push_back(fieldOrgan(o.name(), o, o.name() == "skin" ? 0.5 : 1.0));
+    const Camera cam = cameraPreset("three-quarter", scene.bounds(), 48, 64);
+    RenderOptions opt; // AO and shadows on: the random directions must not depend on scheduling
+    opt.aoSamples = 4;
+    const RenderImage parallel = renderScene(scene, cam, opt);
+    RenderImage serial;
+    {
+        tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+        serial = renderScene(scene, cam, opt);
+    }
+    EXPECT_EQ(parallel.rgb, serial.rgb);
+    EXPECT_EQ(parallel.organ, serial.organ);
+    EXPECT_EQ(parallel.depth, serial.depth);
+}
+
 TEST(RenderCamera, PresetsFrameTheBoundsAndOrientTheHand) {
     Aabb hand;
     hand.expand(Vec3(-45, -190, -18));
@@ -394,6 +413,17 @@ TEST(RenderCli, RendersVdbAndReportsErrorsInOneLine) {
     const PngImage img = readPng(dir + "/out.png");
     EXPECT_EQ(img.width, 64);
     EXPECT_EQ(img.height, 48);
+
+    // Explicit camera: the sphere at (0,-20,0) seen from -Z fills the centre pixel.
+    ASSERT_EQ(runCli("render --vdb " + dir + "/hand.vdb --organs bone --eye 0,-20,-60 --target 0,-20,0 "
+                     "--fov 20 --out " + dir + "/eye.png --width 33 --height 33 --ao 0 --no-shadows --alpha",
+                     err),
+              0)
+        << slurp(err);
+    const PngImage eye = readPng(dir + "/eye.png", 4);
+    EXPECT_EQ(eye.at(16, 16)[3], 255);
+    EXPECT_EQ(eye.at(0, 0)[3], 0);
+    EXPECT_EQ(runCli("render --vdb " + dir + "/hand.vdb --target 0,0,0 --out " + dir + "/x.png", err), 1);
 
     EXPECT_EQ(runCli("render --vdb " + dir + "/nope.vdb --view palmar --out " + dir + "/x.png", err), 1);
     std::string msg = slurp(err);
