@@ -15,6 +15,11 @@
 #include <limits>
 #include <tuple>
 
+#ifdef __linux__
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
+
 namespace handvdb {
 
 namespace {
@@ -136,6 +141,21 @@ struct LeafPlan {
     std::vector<std::pair<uint32_t, uint32_t>> aliases; ///< (local, output index of the owner), by local
 };
 
+/// Reserves `count` elements and, on Linux, asks for transparent huge pages before the memory is
+/// first touched: the output arrays are tens of MB, and with 4 KiB pages their page faults took
+/// about a third of the run time (measured, see docs/meshing.md).
+template <typename T> void reserveLarge(std::vector<T>& v, size_t count) {
+    v.reserve(count);
+#ifdef __linux__
+    const size_t bytes = count * sizeof(T);
+    if (bytes < (size_t(4) << 20)) return;
+    const uintptr_t page = uintptr_t(sysconf(_SC_PAGESIZE));
+    const uintptr_t lo = (reinterpret_cast<uintptr_t>(v.data()) + page - 1) / page * page;
+    const uintptr_t hi = (reinterpret_cast<uintptr_t>(v.data()) + bytes) / page * page;
+    if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE); // a hint only
+#endif
+}
+
 inline int blockIndex(int x, int y, int z) {
     return ((x + 1) * kBlockDim + (y + 1)) * kBlockDim + (z + 1);
 }
@@ -180,7 +200,7 @@ class LeafPolygonizer {
         nextTriangle_ = plan.firstTriangle;
         nextAlias_ = 0;
         origin_ = leaf.origin();
-        fillBlock();
+        fillBlock(true);
         ++stamp_;
         localCount_ = 0;
         for (uint16_t off : count.cubes) cube(off);
@@ -189,7 +209,7 @@ class LeafPolygonizer {
   private:
     void march(const openvdb::MaskTree::LeafNodeType& leaf) {
         origin_ = leaf.origin();
-        fillBlock();
+        fillBlock(false);
         ++stamp_;
         localCount_ = 0;
         for (auto it = leaf.cbeginValueOn(); it; ++it) cube(uint16_t(it.pos()));
@@ -237,34 +257,37 @@ class LeafPolygonizer {
         if (mirrored_) std::swap(t[1], t[2]);
     }
 
-    /// Copies the values at leaf-local -1..9 from the up to 27 leaves around, or their tiles.
-    void fillBlock() {
-        for (int dx = -1; dx <= 1; ++dx)
-            for (int dy = -1; dy <= 1; ++dy)
-                for (int dz = -1; dz <= 1; ++dz) {
+    /// Copies the values at leaf-local -1..9 (pass 2: gradients) or 0..8 (pass 1: cube corners
+    /// only) from the leaves around, or their tiles.
+    void fillBlock(bool withGradientMargin) {
+        const int dMin = withGradientMargin ? -1 : 0;
+        const int rangeHi = withGradientMargin ? kLeafDim + 1 : kLeafDim;
+        for (int dx = dMin; dx <= 1; ++dx)
+            for (int dy = dMin; dy <= 1; ++dy)
+                for (int dz = dMin; dz <= 1; ++dz) {
                     const int d[3] = {dx, dy, dz};
                     int lo[3], hi[3]; // block range (leaf-local) covered by this neighbour
                     for (int a = 0; a < 3; ++a) {
                         lo[a] = d[a] < 0 ? -1 : d[a] == 0 ? 0 : kLeafDim;
-                        hi[a] = d[a] < 0 ? -1 : d[a] == 0 ? kLeafDim - 1 : kLeafDim + 1;
+                        hi[a] = d[a] < 0 ? -1 : d[a] == 0 ? kLeafDim - 1 : rangeHi;
                     }
                     const openvdb::Coord nOrigin =
                         origin_ + openvdb::Coord(dx * kLeafDim, dy * kLeafDim, dz * kLeafDim);
                     const auto* leaf = acc_.probeConstLeaf(nOrigin);
+                    const int run = hi[2] - lo[2] + 1;
                     if (!leaf) {
                         const float tile = acc_.getValue(nOrigin);
                         for (int x = lo[0]; x <= hi[0]; ++x)
                             for (int y = lo[1]; y <= hi[1]; ++y)
-                                for (int z = lo[2]; z <= hi[2]; ++z) block_[blockIndex(x, y, z)] = tile;
+                                std::fill_n(&block_[blockIndex(x, y, lo[2])], run, tile);
                         continue;
                     }
                     const float* values = leaf->buffer().data();
                     for (int x = lo[0]; x <= hi[0]; ++x)
                         for (int y = lo[1]; y <= hi[1]; ++y)
-                            for (int z = lo[2]; z <= hi[2]; ++z)
-                                block_[blockIndex(x, y, z)] =
-                                    values[((x - dx * kLeafDim) << 6) | ((y - dy * kLeafDim) << 3) |
-                                           (z - dz * kLeafDim)];
+                            std::copy_n(values + (((x - dx * kLeafDim) << 6) | ((y - dy * kLeafDim) << 3) |
+                                                  (lo[2] - dz * kLeafDim)),
+                                        run, &block_[blockIndex(x, y, lo[2])]);
                 }
     }
 
@@ -464,8 +487,13 @@ TriangleMesh marchingTetrahedra(const openvdb::FloatGrid& grid,
     for (LeafPlan& p : plans) std::sort(p.aliases.begin(), p.aliases.end());
 
     // Pass 2: every leaf writes its own vertices and its triangles in place.
-    mesh.vertices.resize(vertexCount);
-    if (options.computeNormals) mesh.normals.resize(vertexCount);
+    reserveLarge(mesh.vertices, vertexCount);
+    mesh.vertices.resize(vertexCount); // Eigen vectors: not initialised, touched in pass 2
+    if (options.computeNormals) {
+        reserveLarge(mesh.normals, vertexCount);
+        mesh.normals.resize(vertexCount);
+    }
+    reserveLarge(mesh.triangles, triangleCount);
     mesh.triangles.resize(triangleCount);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount, 8), [&](const tbb::blocked_range<size_t>& r) {
         LeafPolygonizer polygonizer(grid, options, keyOrigin, mirrored, &mesh);
