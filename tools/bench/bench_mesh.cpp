@@ -44,11 +44,12 @@ nlohmann::json compare(const openvdb::FloatGrid& grid, int repeats) {
     out["seconds_volumeToMesh"] = theirs;
     out["ratio"] = ours / theirs; // < 1: faster than volumeToMesh
     out["triangles_per_second"] = double(mesh.triangles.size()) / ours;
+    out["triangles_per_second_volumeToMesh"] = double(theirTriangles) / theirs;
     return out;
 }
 
 bench::Registration reg("mesh", [](const bench::Options& opt, nlohmann::json& out) {
-    const int repeats = opt.quick ? 1 : 3;
+    const int repeats = opt.quick ? 1 : 5; // best of 5: the machine is shared and noisy
     // Sphere of radius 40 mm at 0.5 mm voxels (radius 80 voxels), band 3 voxels each side.
     const float radius = opt.quick ? 20.0f : 40.0f;
     const auto sphere =
