@@ -38,7 +38,7 @@ void mergeDuplicates(const std::vector<Vec3>& points, const std::vector<Vec3>& n
 } // namespace
 
 Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNormals,
-               double duplicateToleranceMm) {
+               double duplicateToleranceMm, double smoothing) {
     if (inCentres.size() != inNormals.size())
         throw Error("HRBF fit: " + std::to_string(inCentres.size()) + " points but " +
                     std::to_string(inNormals.size()) + " normals");
@@ -87,6 +87,10 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
         A.block<3, 3>(cp, ri + 1) = Mat3::Identity();
         A(cp + 3, ri) = 1.0;
         rhs.segment<3>(ri + 1) = nrm[i];
+        // Regularisation (Carr et al. 2001): the surface may pass near, not through, noisy
+        // points and normals, which keeps it free of wrinkles between centres.
+        A(ri, ri) += smoothing;
+        for (int a = 1; a <= 3; ++a) A(ri + a, ri + a) -= smoothing;
     }
     const Eigen::PartialPivLU<Eigen::MatrixXd> lu(A);
     const Eigen::VectorXd x = lu.solve(rhs);
@@ -245,7 +249,7 @@ Hrbf fitHrbfToSurface(const std::vector<Vec3>& vertices, const std::vector<Vec3>
             c.push_back(pts[i]);
             n.push_back(nrm[i]);
         }
-        hrbf = Hrbf::fit(c, n, options.duplicateToleranceMm);
+        hrbf = Hrbf::fit(c, n, options.duplicateToleranceMm, options.smoothing);
         // First-order distance |f| / |grad f| is enough to rank vertices.
         std::vector<double> err(pts.size());
         for (size_t i = 0; i < pts.size(); ++i) {

@@ -23,9 +23,10 @@ class Hrbf {
     /// @brief Fits centres (mm) with outward unit normals. Points closer than
     /// duplicateToleranceMm to an earlier point are merged (their normals averaged) so the system
     /// stays regular. Throws handvdb::Error when fewer than 4 distinct points remain or the system
-    /// is singular.
+    /// is singular. `smoothing` >= 0 (in units of the normalised system, ~1e-4..1e-2) lets the
+    /// surface approximate instead of interpolate (values and normals), for noisy scans.
     static Hrbf fit(const std::vector<Vec3>& centres, const std::vector<Vec3>& normals,
-                    double duplicateToleranceMm = 1e-6);
+                    double duplicateToleranceMm = 1e-6, double smoothing = 0.0);
 
     /// Builds an HRBF from stored coefficients (as written by the rig file).
     static Hrbf fromCoefficients(std::vector<Vec3> centres, std::vector<double> alpha,
@@ -72,6 +73,7 @@ struct HrbfSurfaceFitOptions {
     double targetMeanErrorMm = 0.05;
     double targetP95ErrorMm = 0.2;
     double duplicateToleranceMm = 1e-3;
+    double smoothing = 0.0; ///< see Hrbf::fit
 };
 
 /// @brief How well an HRBF surface matches the input vertices: distance (mm) from each vertex to

@@ -1,0 +1,54 @@
+#include "organs/BoneField.h"
+
+namespace handvdb {
+
+HrbfBonePrimitive::HrbfBonePrimitive(const Hrbf* hrbf, const Aabb& boundsBone,
+                                     const Rigid& worldFromBone, double marginMm)
+    : hrbf_(hrbf), localBounds_(boundsBone.dilated(marginMm)),
+      worldBounds_(localBounds_.transformed(worldFromBone)), worldFromBone_(worldFromBone),
+      boneFromWorld_(worldFromBone.inverse()) {}
+
+double HrbfBonePrimitive::valueAndGradient(const Vec3& pWorld, Vec3& gradientOut) const {
+    const Vec3 q = boneFromWorld_ * pWorld;
+    if (!localBounds_.contains(q)) {
+        // Outside the box the HRBF may have far-away zero sets of its own: ignore them.
+        const Vec3 nearest = q.cwiseMax(localBounds_.lo).cwiseMin(localBounds_.hi);
+        const Vec3 away = q - nearest;
+        const double d = away.norm();
+        gradientOut = worldFromBone_.linear() * (d > 0 ? Vec3(away / d) : Vec3(Vec3::UnitX()));
+        return d + 1.0;
+    }
+    Vec3 g;
+    const double f = hrbf_->valueAndGradient(q, g);
+    const double len = std::max(g.norm(), 1e-3);
+    gradientOut = worldFromBone_.linear() * (g / len);
+    return f / len;
+}
+
+double HrbfBonePrimitive::value(const Vec3& pWorld) const {
+    Vec3 g;
+    return valueAndGradient(pWorld, g);
+}
+
+Vec3 HrbfBonePrimitive::gradient(const Vec3& pWorld) const {
+    Vec3 g;
+    valueAndGradient(pWorld, g);
+    return g;
+}
+
+OrganField boneField(const Rig& rig, const std::vector<Rigid>& worldFromBone, double marginMm) {
+    std::vector<FieldPrimitivePtr> prims;
+    for (size_t i = 0; i < rig.bones.size(); ++i)
+        prims.push_back(std::make_shared<HrbfBonePrimitive>(
+            &rig.bones[i].hrbf, rig.bones[i].boundsBone, worldFromBone[i], marginMm));
+    return OrganField("bone", std::move(prims));
+}
+
+std::vector<Vec3> boneSurfacePoints(const Rig& rig, const std::vector<Rigid>& worldFromBone) {
+    std::vector<Vec3> pts;
+    for (size_t i = 0; i < rig.bones.size(); ++i)
+        for (const Vec3& c : rig.bones[i].hrbf.centres()) pts.push_back(worldFromBone[i] * c);
+    return pts;
+}
+
+} // namespace handvdb

@@ -1,0 +1,40 @@
+#pragma once
+/// @file BoneField.h
+/// @brief The skeleton's scalar function (paper 3.1, per frame): one primitive per bone, its HRBF
+/// evaluated in the bone's own frame, the union (minimum) over bones. World mm, negative inside.
+
+#include "field/Field.h"
+#include "skeleton/Rig.h"
+
+#include <vector>
+
+namespace handvdb {
+
+/// @brief One bone: value(p) = f(q) / |grad f(q)| with q = boneFromWorld * p, a first-order
+/// signed distance (mm) to the HRBF surface. Bounds: the bone's vertex bounds dilated by
+/// marginMm, in its frame; outside them the value is the (positive) distance to that box.
+class HrbfBonePrimitive : public FieldPrimitive {
+  public:
+    HrbfBonePrimitive(const Hrbf* hrbf, const Aabb& boundsBone, const Rigid& worldFromBone,
+                      double marginMm);
+    Aabb bounds() const override { return worldBounds_; }
+    double value(const Vec3& pWorld) const override;
+    Vec3 gradient(const Vec3& pWorld) const override;
+    /// Value and world gradient in one pass.
+    double valueAndGradient(const Vec3& pWorld, Vec3& gradientOut) const;
+    const Rigid& worldFromBone() const { return worldFromBone_; }
+
+  private:
+    const Hrbf* hrbf_; // owned by the rig, which outlives the field
+    Aabb localBounds_, worldBounds_;
+    Rigid worldFromBone_, boneFromWorld_;
+};
+
+/// @brief The bone organ for a pose: one HrbfBonePrimitive per rig bone. The rig must outlive it.
+OrganField boneField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
+                     double marginMm = 4.0);
+
+/// @brief Points on the posed bone surfaces (the HRBF centres, world mm): seeds for sampling.
+std::vector<Vec3> boneSurfacePoints(const Rig& rig, const std::vector<Rigid>& worldFromBone);
+
+} // namespace handvdb

@@ -1,0 +1,83 @@
+#include "pipeline/Frame.h"
+
+#include "core/Error.h"
+#include "io/VdbFile.h"
+#include "organs/BoneField.h"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace handvdb {
+
+namespace {
+
+double availableMemoryBytes() {
+    std::ifstream in("/proc/meminfo");
+    std::string key;
+    double kb = 0;
+    while (in >> key >> kb) {
+        if (key == "MemAvailable:") return kb * 1024.0;
+        in.ignore(256, '\n');
+    }
+    return 8.0 * 1024 * 1024 * 1024; // unknown: assume a modest machine
+}
+
+} // namespace
+
+double estimateFrameBytes(const Rig& rig, const FrameOptions& options) {
+    double area = 0;
+    for (const RigBone& b : rig.bones) {
+        const Vec3 e = b.boundsBone.extent();
+        area += 2.0 * (e.x() * e.y() + e.y() * e.z() + e.z() * e.x());
+    }
+    const double h = options.voxelSizeMm;
+    const double voxels = area / (h * h) * 2.0 * options.halfWidthVoxels;
+    // Leaf storage (4 B value + masks) plus the flood's bookkeeping, with room for other organs.
+    return voxels * 16.0 * 4.0;
+}
+
+FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& options) {
+    if (!(options.voxelSizeMm > 0) || !std::isfinite(options.voxelSizeMm))
+        throw Error("--voxel must be a positive number of mm, got " +
+                    std::to_string(options.voxelSizeMm));
+    if (options.voxelSizeMm > 20)
+        throw Error("--voxel " + std::to_string(options.voxelSizeMm) +
+                    " mm is coarser than a finger: use at most 20 mm");
+    const double need = estimateFrameBytes(rig, options), have = availableMemoryBytes();
+    if (need > 0.8 * have) {
+        std::ostringstream msg;
+        msg.precision(3);
+        msg << "voxel size " << options.voxelSizeMm << " mm needs about " << need / 1e9
+            << " GB, more than the " << have / 1e9 << " GB available: use a coarser --voxel";
+        throw Error(msg.str());
+    }
+    FrameResult frame;
+    frame.pose = pose.source;
+    frame.voxelSizeMm = options.voxelSizeMm;
+    const std::vector<Rigid> world = worldFromBone(rig, pose);
+
+    NarrowBandOptions nb;
+    nb.voxelSizeMm = options.voxelSizeMm;
+    nb.halfWidthVoxels = options.halfWidthVoxels;
+    const auto t0 = std::chrono::steady_clock::now();
+    OrganSampling bones{"bone", {}, 0};
+    // The HRBF box margin must cover the band so that every band voxel sees its bone.
+    const OrganField boneOrgan =
+        boneField(rig, world, std::max(4.0, (nb.halfWidthVoxels + 1) * nb.voxelSizeMm));
+    frame.grids.push_back(
+        sampleNarrowBand(boneOrgan, boneSurfacePoints(rig, world), "bone", nb, &bones.stats));
+    bones.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    frame.organs.push_back(bones);
+    return frame;
+}
+
+void writeFrameVdb(const FrameResult& frame, const std::string& path, bool halfFloat) {
+    VdbMetadata meta;
+    meta.strings["pose"] = frame.pose.dump();
+    meta.numbers["voxel_size_mm"] = frame.voxelSizeMm;
+    writeVdbFile(frame.grids, meta, path, halfFloat);
+}
+
+} // namespace handvdb

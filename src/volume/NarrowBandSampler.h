@@ -1,0 +1,42 @@
+#pragma once
+/// @file NarrowBandSampler.h
+/// @brief Samples an organ's scalar function into a sparse OpenVDB level set, only near its
+/// surface: a breadth-first flood over voxels from seed points on the surface, evaluating the
+/// function in parallel wave by wave, and never over a dense box.
+
+#include "field/Field.h"
+
+#include <openvdb/openvdb.h>
+
+#include <string>
+#include <vector>
+
+namespace handvdb {
+
+struct NarrowBandOptions {
+    double voxelSizeMm = 0.5;
+    double halfWidthVoxels = 3.0; ///< band on each side; background = halfWidth * voxel size
+    bool renormalize = true;      ///< LevelSetTracker::normalize to a true distance
+};
+
+struct NarrowBandStats {
+    size_t fieldEvaluations = 0; ///< voxels at which the organ's function was evaluated
+    size_t activeVoxels = 0;     ///< voxels in the final band
+    size_t waves = 0;            ///< flood iterations
+};
+
+/// @brief Level set (GRID_LEVEL_SET, negative inside, distances in mm, world = index * voxel
+/// size, background = halfWidth * voxel) of `field`, named `gridName`. Every connected piece of
+/// surface must hold at least one seed point (world mm, on or within a voxel of the surface).
+/// Passes openvdb::tools::checkLevelSet. Multithreaded with TBB; the result does not depend on
+/// the thread count.
+openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
+                                         const std::vector<Vec3>& seedPointsMm,
+                                         const std::string& gridName,
+                                         const NarrowBandOptions& options,
+                                         NarrowBandStats* statsOut = nullptr);
+
+/// @brief checkLevelSet's verdict, empty when the grid is a valid level set.
+std::string levelSetProblems(const openvdb::FloatGrid& grid);
+
+} // namespace handvdb

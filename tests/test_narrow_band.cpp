@@ -1,0 +1,133 @@
+#include "TestUtil.h"
+
+#include "field/Hrbf.h"
+#include "io/SkeletonObj.h"
+#include "organs/BoneField.h"
+#include "skeleton/Rig.h"
+#include "volume/NarrowBandSampler.h"
+
+#include <openvdb/tools/LevelSetMeasure.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+
+using namespace handvdb;
+
+namespace {
+
+class SpherePrimitive : public FieldPrimitive {
+  public:
+    SpherePrimitive(Vec3 c, double r) : c_(c), r_(r) {}
+    Aabb bounds() const override {
+        Aabb b;
+        b.expand(c_);
+        return b.dilated(r_ + 5);
+    }
+    double value(const Vec3& p) const override { return (p - c_).norm() - r_; }
+
+  private:
+    Vec3 c_;
+    double r_;
+};
+
+std::vector<Vec3> spherePoints(const Vec3& c, double r, int n) {
+    std::vector<Vec3> pts;
+    for (int i = 0; i < n; ++i) {
+        const double z = 1.0 - 2.0 * (i + 0.5) / n, s = std::sqrt(1 - z * z), a = 2.4 * i;
+        pts.push_back(c + r * Vec3(s * std::cos(a), s * std::sin(a), z));
+    }
+    return pts;
+}
+
+} // namespace
+
+TEST(NarrowBand, AnalyticSphereIsAValidLevelSet) {
+    const Vec3 c(1.3, -2.1, 0.7);
+    const double r = 10.0, h = 0.5;
+    const OrganField field("bone", {std::make_shared<SpherePrimitive>(c, r)});
+    NarrowBandOptions opt;
+    opt.voxelSizeMm = h;
+    NarrowBandStats stats;
+    // One seed is enough: the flood finds the whole connected surface.
+    auto grid = sampleNarrowBand(field, {c + Vec3(r, 0, 0)}, "bone", opt, &stats);
+    EXPECT_EQ(levelSetProblems(*grid), "");
+    EXPECT_EQ(grid->getName(), "bone");
+    EXPECT_EQ(grid->getGridClass(), openvdb::GRID_LEVEL_SET);
+    EXPECT_FLOAT_EQ(grid->background(), float(3 * h));
+    const double area = openvdb::tools::levelSetArea(*grid);
+    const double volume = openvdb::tools::levelSetVolume(*grid);
+    EXPECT_NEAR(area, 4 * M_PI * r * r, 0.01 * 4 * M_PI * r * r);
+    EXPECT_NEAR(volume, 4.0 / 3 * M_PI * r * r * r, 0.01 * 4.0 / 3 * M_PI * r * r * r);
+    // Sparse: the band is a shell, and evaluations stay close to the active voxels.
+    const double shell = 4 * M_PI * r * r * 6 * h / (h * h * h);
+    EXPECT_NEAR(double(stats.activeVoxels), shell, 0.1 * shell);
+    EXPECT_LT(double(stats.fieldEvaluations), 3.0 * double(stats.activeVoxels));
+    // Values are distances in mm.
+    auto acc = grid->getConstAccessor();
+    const openvdb::Coord probe(int(std::lround((c.x() + r + 0.4) / h)), int(std::lround(c.y() / h)),
+                               int(std::lround(c.z() / h)));
+    const Vec3 p = Vec3(probe.x(), probe.y(), probe.z()) * h;
+    EXPECT_NEAR(acc.getValue(probe), (p - c).norm() - r, 0.05);
+    // Deep inside and far outside: the background with the right sign.
+    EXPECT_LT(acc.getValue(openvdb::Coord(int(c.x() / h), int(c.y() / h), int(c.z() / h))), 0.f);
+    EXPECT_GT(acc.getValue(openvdb::Coord(1000, 0, 0)), 0.f);
+}
+
+TEST(NarrowBand, HrbfSphereMatchesAnalyticArea) {
+    std::vector<Vec3> p, n;
+    for (const Vec3& q : spherePoints(Vec3::Zero(), 8.0, 150)) {
+        p.push_back(q);
+        n.push_back(q.normalized());
+    }
+    static Hrbf h; // outlives the primitive
+    h = Hrbf::fit(p, n);
+    Aabb box;
+    for (const Vec3& q : p) box.expand(q);
+    const OrganField field("bone", {std::make_shared<HrbfBonePrimitive>(&h, box, Rigid::Identity(), 3.0)});
+    NarrowBandOptions opt;
+    opt.voxelSizeMm = 0.4;
+    auto grid = sampleNarrowBand(field, p, "bone", opt);
+    EXPECT_EQ(levelSetProblems(*grid), "");
+    EXPECT_NEAR(openvdb::tools::levelSetArea(*grid), 4 * M_PI * 64, 0.015 * 4 * M_PI * 64);
+}
+
+TEST(NarrowBand, SameGridWithOneAndTwoThreads) {
+    const OrganField field("bone", {std::make_shared<SpherePrimitive>(Vec3::Zero(), 6.0),
+                                    std::make_shared<SpherePrimitive>(Vec3(9, 0, 0), 5.0)});
+    NarrowBandOptions opt;
+    opt.voxelSizeMm = 0.5;
+    auto sample = [&](int threads) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+        return sampleNarrowBand(field, {Vec3(6, 0, 0), Vec3(14, 0, 0)}, "bone", opt);
+    };
+    auto a = sample(1), b = sample(2);
+    ASSERT_EQ(a->activeVoxelCount(), b->activeVoxelCount());
+    auto acc = b->getConstAccessor();
+    for (auto it = a->cbeginValueOn(); it; ++it)
+        ASSERT_EQ(it.getValue(), acc.getValue(it.getCoord())) << it.getCoord();
+}
+
+TEST(NarrowBandMyoHand, BoneLevelSetIsValidAndMatchesMeshArea) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    const auto bones = readSkeletonObj(dir + "/bones.obj");
+    const Rig rig = buildRig(bones);
+    std::vector<Rigid> rest;
+    for (const RigBone& b : rig.bones) rest.push_back(b.worldFromBoneRest());
+    NarrowBandOptions opt;
+    opt.voxelSizeMm = 0.5;
+    NarrowBandStats stats;
+    auto grid = sampleNarrowBand(boneField(rig, rest, 3.0), boneSurfacePoints(rig, rest), "bone",
+                                 opt, &stats);
+    EXPECT_EQ(levelSetProblems(*grid), "");
+    // Hand bones only (the forearm meshes are coarse and open): compare areas bone by bone would
+    // need separate grids; the union's area is the sum minus the small overlaps at joints.
+    double meshAreaSum = 0;
+    for (const NamedMesh& b : bones) meshAreaSum += meshArea(b.mesh);
+    const double area = openvdb::tools::levelSetArea(*grid);
+    EXPECT_GT(area, 0.90 * meshAreaSum);
+    EXPECT_LT(area, 1.02 * meshAreaSum);
+    EXPECT_LT(double(stats.fieldEvaluations), 3.0 * double(stats.activeVoxels));
+    std::printf("MyoHand bones at 0.5 mm: %zu active voxels, %zu evaluations, area %.0f mm^2 vs "
+                "meshes %.0f mm^2\n",
+                stats.activeVoxels, stats.fieldEvaluations, area, meshAreaSum);
+}
