@@ -13,12 +13,20 @@ namespace handvdb {
 
 namespace {
 
-/// A mesh organ in the orientation the renderer relies on (counter-clockwise from outside).
+/// A mesh organ, referenced (not copied) from the scene, plus what the renderer needs on top:
+/// whether its winding is flipped to face outward, and outward normals when it has none.
 struct MeshData {
     int organ = -1;
-    std::vector<Vec3> vertices;
-    std::vector<std::array<uint32_t, 3>> triangles;
-    std::vector<Vec3> normals;
+    const TriangleMesh* mesh = nullptr;
+    bool flipped = false;    ///< triangles are used as (0, 2, 1)
+    std::vector<Vec3> ownNormals; ///< computed when the mesh has no normals
+    const Vec3& normal(uint32_t v) const {
+        return ownNormals.empty() ? mesh->normals[v] : ownNormals[v];
+    }
+    std::array<uint32_t, 3> triangle(size_t t) const {
+        const auto& tri = mesh->triangles[t];
+        return flipped ? std::array<uint32_t, 3>{tri[0], tri[2], tri[1]} : tri;
+    }
 };
 
 struct FieldData {
@@ -174,39 +182,42 @@ EmbreeScene::EmbreeScene(const RenderScene& scene, const FieldMarchOptions& marc
                                     "' has a triangle index out of range");
             MeshData m;
             m.organ = int(k);
-            m.vertices = src.vertices;
-            m.triangles = src.triangles;
-            if (meshVolume(src) < 0.0)
-                for (auto& tri : m.triangles) std::swap(tri[1], tri[2]);
+            m.mesh = &src;
+            m.flipped = meshVolume(src) < 0.0;
             if (src.normals.size() == src.vertices.size()) {
-                // Trust given normals only when they agree with the winding overall.
+                // Trust given normals only when they agree with the (outward) winding overall.
                 double agree = 0.0;
-                for (const auto& tri : m.triangles) {
-                    const Vec3 face = (m.vertices[tri[1]] - m.vertices[tri[0]])
-                                          .cross(m.vertices[tri[2]] - m.vertices[tri[0]]);
+                for (size_t t = 0; t < src.triangles.size(); ++t) {
+                    const auto tri = m.triangle(t);
+                    const Vec3 face = (src.vertices[tri[1]] - src.vertices[tri[0]])
+                                          .cross(src.vertices[tri[2]] - src.vertices[tri[0]]);
                     agree += face.dot(src.normals[tri[0]]);
                 }
-                m.normals = src.normals;
-                if (agree < 0.0)
-                    for (auto& n : m.normals) n = -n;
+                if (agree < 0.0) {
+                    m.ownNormals.resize(src.normals.size());
+                    for (size_t v = 0; v < src.normals.size(); ++v) m.ownNormals[v] = -src.normals[v];
+                }
             } else {
                 TriangleMesh oriented;
-                oriented.vertices = m.vertices;
-                oriented.triangles = m.triangles;
-                m.normals = areaWeightedNormals(oriented);
+                oriented.vertices = src.vertices;
+                oriented.triangles.resize(src.triangles.size());
+                for (size_t t = 0; t < src.triangles.size(); ++t) oriented.triangles[t] = m.triangle(t);
+                m.ownNormals = areaWeightedNormals(oriented);
             }
             RTCGeometry geom = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_TRIANGLE);
             auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
                 geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                m.vertices.size()));
+                src.vertices.size()));
             auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
                 geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-                m.triangles.size()));
+                src.triangles.size()));
             im.check("mesh buffers of '" + organ.name + "'");
-            for (size_t v = 0; v < m.vertices.size(); ++v)
-                for (int a = 0; a < 3; ++a) vb[3 * v + a] = float(m.vertices[v][a]);
-            for (size_t t = 0; t < m.triangles.size(); ++t)
-                for (int a = 0; a < 3; ++a) ib[3 * t + a] = m.triangles[t][a];
+            for (size_t v = 0; v < src.vertices.size(); ++v)
+                for (int a = 0; a < 3; ++a) vb[3 * v + a] = float(src.vertices[v][a]);
+            for (size_t t = 0; t < src.triangles.size(); ++t) {
+                const auto tri = m.triangle(t);
+                for (int a = 0; a < 3; ++a) ib[3 * t + a] = tri[a];
+            }
             rtcSetGeometryMask(geom, mask);
             rtcCommitGeometry(geom);
             const unsigned id = rtcAttachGeometry(im.scene, geom);
@@ -275,15 +286,15 @@ SurfaceHit EmbreeScene::intersect(const Vec3& origin, const Vec3& dir, double tN
     const int g = impl_->geometry[rh.hit.geomID];
     if (g >= 0) {
         const MeshData& m = impl_->meshes[size_t(g)];
-        const auto& tri = m.triangles[rh.hit.primID];
-        const Vec3& a = m.vertices[tri[0]];
-        const Vec3& b = m.vertices[tri[1]];
-        const Vec3& c = m.vertices[tri[2]];
+        const auto tri = m.triangle(rh.hit.primID);
+        const Vec3& a = m.mesh->vertices[tri[0]];
+        const Vec3& b = m.mesh->vertices[tri[1]];
+        const Vec3& c = m.mesh->vertices[tri[2]];
         hit.t = rh.ray.tfar;
         hit.organ = m.organ;
         hit.faceNormal = (b - a).cross(c - a).normalized();
         const double u = rh.hit.u, v = rh.hit.v;
-        Vec3 n = (1.0 - u - v) * m.normals[tri[0]] + u * m.normals[tri[1]] + v * m.normals[tri[2]];
+        const Vec3 n = (1.0 - u - v) * m.normal(tri[0]) + u * m.normal(tri[1]) + v * m.normal(tri[2]);
         hit.normal = n.norm() > 1e-12 ? n.normalized() : hit.faceNormal;
         hit.frontFacing = hit.faceNormal.dot(dir) < 0.0;
     } else {
