@@ -791,7 +791,7 @@ void buildDefaultHand(std::vector<NamedMesh>& bones, std::vector<DefaultHandJoin
         c.e1 = 0.75;
         c.e2 = 0.65;
         c.taper = 0.2;
-        c.bumps = {{Vec3(-0.3, -0.4, -1), 0.3, 0.35}}; // hook of the hamate
+        c.bumps = {{Vec3(-0.3, -0.4, -1), 0.32, 0.6}}; // hook of the hamate
         c.grid = 16;
         carpal("hamate", c, Vec3(7.0, -268.0, 24.0), identity);
         slide("hamate", (centreOf("triquetrum") - centreOf("hamate")).normalized(),
@@ -906,7 +906,11 @@ void buildDefaultHand(std::vector<NamedMesh>& bones, std::vector<DefaultHandJoin
     {
         const Vec3 axis = Vec3(0.5, -0.78, -0.38).normalized();
         const Vec3 start = hb.meshes.at("trapezium").bounds().center() + 22.0 * axis;
-        BoneFrame f = makeFrame(start, axis, Vec3(1.0, 0.0, 0.25));
+        // The fingers' dorsal direction turned 90 deg about the thumb axis, to the radial side.
+        const Vec3 fingerDorsal = makeFrame(start, axis, Vec3::UnitZ()).dorsal;
+        Vec3 thumbDorsal = Eigen::AngleAxisd(radians(90.0), axis) * fingerDorsal;
+        if (thumbDorsal.x() < 0.0) thumbDorsal = -thumbDorsal;
+        BoneFrame f = makeFrame(start, axis, thumbDorsal);
         const LongBoneSpec spec = metacarpalSpec(0);
         TriangleMesh m = longBoneMesh(spec, f, 36, 1.0, 24, 78);
         f.origin += slideUntilContact(m, -axis, hb.placed(obstacles), gap);
