@@ -222,6 +222,27 @@ TEST(RenderTransparency, InnerSphereShowsThroughSemiTransparentSkin) {
     EXPECT_EQ(colourDiff(opaque, skinFirst), 0);
 }
 
+TEST(RenderTransparency, SemiTransparentOrgansCastNoShadowsOnEitherPath) {
+    // A shadow ray through a skin sphere is blocked only when the skin is opaque (ray masks), for
+    // a mesh skin and a field skin alike.
+    for (bool asMesh : {false, true})
+        for (double opacity : {1.0, 0.5}) {
+            RenderScene scene;
+            if (asMesh) scene.organs.push_back(meshOrgan("skin", sphereMesh(Vec3::Zero(), 9.0, 0.3), opacity));
+            else scene.organs.push_back(fieldOrgan("skin", sphereField("skin", Vec3::Zero(), 9.0), opacity));
+            const EmbreeScene embree(scene, FieldMarchOptions{});
+            const Vec3 o(0, 0, 30), d(0, 0, -1);
+            EXPECT_EQ(embree.occluded(o, d, 0.0, 100.0, EmbreeScene::kShadowMask), opacity >= 1.0)
+                << (asMesh ? "mesh" : "field") << " opacity " << opacity;
+            // Primary rays see it either way (from outside).
+            const SurfaceHit hit = embree.intersect(Vec3(0, 0, -30), Vec3(0, 0, 1), 0.0, 1e9);
+            ASSERT_TRUE(hit);
+            EXPECT_NEAR(hit.t, 21.0, asMesh ? 0.03 : 1e-4);
+            EXPECT_TRUE(hit.frontFacing);
+            EXPECT_LT(hit.normal.z(), -0.99);
+        }
+}
+
 TEST(RenderDeterminism, SameImageForAnyThreadCount) {
     auto organs = fingerDemoOrgans();
     RenderScene scene;

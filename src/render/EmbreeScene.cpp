@@ -112,8 +112,8 @@ void fieldOccluded(const RTCOccludedFunctionNArguments* args) {
         if (!(tFar >= 0.0f)) continue; // already occluded
         Vec3 o, d;
         rayOf(rc, ray, args->N, i, o, d);
-        // Any crossing occludes: inner surfaces of the union cannot be reached without first
-        // crossing its outer one, so the union test is skipped here.
+        // Any entering crossing occludes: inner surfaces of the union cannot be reached without
+        // first crossing its outer one, so the union test is skipped here.
         if (firstFieldCrossing(prim, o, d, RTCRayN_tnear(ray, args->N, i), tFar, data->march))
             RTCRayN_tfar(ray, args->N, i) = -std::numeric_limits<float>::infinity();
     }
