@@ -31,8 +31,10 @@ std::vector<std::string> splitList(const std::string& s) {
     std::vector<std::string> out;
     std::stringstream in(s);
     std::string item;
-    while (std::getline(in, item, ','))
-        if (!item.empty()) out.push_back(item);
+    while (std::getline(in, item, ',')) {
+        const auto b = item.find_first_not_of(" \t"), e = item.find_last_not_of(" \t");
+        if (b != std::string::npos) out.push_back(item.substr(b, e - b + 1));
+    }
     return out;
 }
 
