@@ -165,3 +165,37 @@ TEST(Pose, UnknownJointsAreNamed) {
     const Pose ok = poseFromJson(rig, nlohmann::json::parse(R"({"wrist": {"flex": 30, "abd": -5}})"), "p");
     EXPECT_EQ(ok.angles[rig.findJoint("wrist")].flexDeg, 30);
 }
+
+#include "skeleton/DefaultHand.h"
+
+TEST(RigDefaultHand, ParentsAndCentresMatchTheGeneratorsTruth) {
+    std::vector<NamedMesh> bones;
+    std::vector<DefaultHandJoint> truth;
+    buildDefaultHand(bones, truth);
+    const Rig rig = buildRig(bones);
+    EXPECT_EQ(rig.bones[rig.root].name, "radius");
+    EXPECT_EQ(rig.hand.handedness, "right");
+    EXPECT_GT(rig.hand.palmar.dot(Vec3(0, 0, -1)), 0.9);
+    for (const DefaultHandJoint& j : truth) {
+        const int i = rig.find(j.bone);
+        ASSERT_GE(i, 0) << j.bone;
+        const RigBone& b = rig.bones[i];
+        if (b.kind == BoneKind::Carpal) {
+            // Carpals are one rigid block: any carpal (or the radius, for the block's root) will do.
+            ASSERT_GE(b.parent, 0);
+            EXPECT_TRUE(rig.bones[b.parent].kind == BoneKind::Carpal ||
+                        rig.bones[b.parent].kind == BoneKind::Forearm)
+                << j.bone;
+            continue;
+        }
+        EXPECT_EQ(parentOf(rig, j.bone), j.parent) << j.bone;
+        if (b.kind == BoneKind::Phalanx) {
+            // The sphere fit finds the head's centre; the paper's estimate sits on the tip.
+            EXPECT_LT((b.rotationCenterMm - j.rotationCenterMm).norm(), 1.5) << j.bone;
+            std::printf("%-10s sphere fit %.2f mm, three-vertex %.2f mm from the true centre\n",
+                        j.bone.c_str(), (b.rotationCenterMm - j.rotationCenterMm).norm(),
+                        (b.rotationCenterThreeVertexMm - j.rotationCenterMm).norm());
+        }
+    }
+    EXPECT_EQ(rig.bones[rig.findJoint("wrist")].name, "lunate");
+}

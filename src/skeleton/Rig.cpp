@@ -110,21 +110,46 @@ Rig buildRig(const std::vector<NamedMesh>& bones, const RigOptions& options) {
     }
     const Analysis an = analyse(bones, options.contactDistanceMm);
 
-    // Classify by shape: long bones (forearm, metacarpals, phalanges) versus short carpals.
-    std::vector<int> longBones, shortBones;
+    // Classify. The wrist block: short bones (carpals are under ~30 mm) packed against at least
+    // three others, plus short round bones hanging on them (the pisiform). Distal phalanges are
+    // short too but touch one bone only and are elongated. The forearm: what lies on the far side
+    // of the wrist from the fingertips. The rest are the digits' long bones.
+    std::vector<int> closeDegree(n, 0);
+    for (int a = 0; a < n; ++a)
+        for (int b = 0; b < n; ++b)
+            if (a != b && an.gap[a][b] <= options.closeContactMm) ++closeDegree[a];
+    std::vector<char> inBlock(n, 0);
     for (int i = 0; i < n; ++i)
-        (an.axes[i].elongation() >= options.longBoneElongation ? longBones : shortBones)
-            .push_back(i);
-    if (longBones.empty()) throw Error("skeleton: no long bones (metacarpals, phalanges) found");
-    std::vector<double> lengths;
-    for (int i : longBones) lengths.push_back(an.axes[i].extents[0]);
-    std::vector<double> sorted = lengths;
-    std::sort(sorted.begin(), sorted.end());
-    const double medianLong = sorted[sorted.size() / 2];
-    std::vector<int> forearm, digitBones;
-    for (int i : longBones)
-        (an.axes[i].extents[0] > 2.5 * medianLong ? forearm : digitBones).push_back(i);
+        inBlock[i] = an.axes[i].extents[0] < options.maxCarpalLengthMm && closeDegree[i] >= 3;
+    for (int i = 0; i < n; ++i) {
+        if (inBlock[i] || an.axes[i].extents[0] >= options.maxCarpalLengthMm ||
+            an.axes[i].elongation() >= options.longBoneElongation)
+            continue;
+        for (int b = 0; b < n; ++b)
+            if (inBlock[b] && an.gap[i][b] <= options.closeContactMm) inBlock[i] = 1;
+    }
+    std::vector<int> shortBones, leaves;
+    Vec3 blockCentre = Vec3::Zero(), leafCentre = Vec3::Zero();
+    for (int i = 0; i < n; ++i) {
+        if (inBlock[i]) {
+            shortBones.push_back(i);
+            blockCentre += an.axes[i].centroid;
+        } else if (closeDegree[i] == 1 && an.axes[i].extents[0] < options.maxCarpalLengthMm) {
+            // Fingertips: short, and touching one bone (a forearm piece may touch one too).
+            leaves.push_back(i);
+            leafCentre += an.axes[i].centroid;
+        }
+    }
     if (shortBones.empty()) throw Error("skeleton: no carpal bones found (the wrist block)");
+    if (leaves.empty()) throw Error("skeleton: no fingertips found (bones touching one other)");
+    blockCentre /= double(shortBones.size());
+    leafCentre /= double(leaves.size());
+    const Vec3 towardTips = (leafCentre - blockCentre).normalized();
+    std::vector<int> forearm, digitBones;
+    for (int i = 0; i < n; ++i)
+        if (!inBlock[i])
+            ((an.axes[i].centroid - blockCentre).dot(towardTips) < 0 ? forearm : digitBones)
+                .push_back(i);
 
     std::vector<int> parent(n, -1);
     std::vector<BoneKind> kind(n, BoneKind::Phalanx);

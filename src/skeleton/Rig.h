@@ -69,14 +69,16 @@ struct Rig {
 
 struct RigOptions {
     double contactDistanceMm = 6.0;  ///< bones closer than this are candidate neighbours
-    double longBoneElongation = 2.1; ///< principal length / mean width separating long bones
+    double closeContactMm = 3.0;     ///< bones closer than this touch (articulate)
+    double maxCarpalLengthMm = 30.0; ///< carpals are shorter than this along their longest axis
+    double longBoneElongation = 1.8; ///< short round bones (pisiform) are less elongated
     HrbfSurfaceFitOptions hrbf;
 };
 
 /// @brief Builds the rig from bones (mm, any frame with one mesh per bone, outward normals).
-/// Parents come from the geometry: the forearm is the pair of largest long bones, the wrist block
-/// the short bones, digits chains of long bones found by breadth-first search from the wrist over
-/// bone contacts. HRBFs are fitted in parallel. Throws handvdb::Error when the skeleton is not a
+/// Parents come from the geometry: the wrist block is the short bones packed together, the
+/// forearm what lies beyond it away from the fingertips (bones touching just one other), digits
+/// chains of bones found by breadth-first search from the wrist over bone contacts. HRBFs are fitted in parallel. Throws handvdb::Error when the skeleton is not a
 /// hand this method understands (no forearm, a bone touching nothing, ...).
 Rig buildRig(const std::vector<NamedMesh>& bones, const RigOptions& options = {});
 
