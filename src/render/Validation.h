@@ -27,8 +27,25 @@ std::vector<OrganValidation> validateRenders(const std::vector<OrganField>& fiel
                                              const Aabb& bounds, int width, int height,
                                              const RenderOptions& options = {});
 
-/// @brief Writes ORGAN_VIEW_mesh.png, ORGAN_VIEW_field.png and ORGAN_VIEW_diff.png per result and
-/// validation.json (all metrics; definitions in docs/rendering.md) into dir, atomically.
-void writeValidation(const std::string& dir, const std::vector<OrganValidation>& results);
+/// What a validation run was made from, written into its reports.
+struct ValidationContext {
+    std::string rig;          ///< rig file (or any label of the source)
+    std::string pose;         ///< pose file; empty = rest pose
+    double voxelSizeMm = 0;   ///< grid the meshes were sampled at; 0 = unknown
+    /// Depth difference (mm) at which the diff image turns black where both renders cover.
+    double diffDepthScaleMm = 0.1;
+};
+
+/// @brief Writes ORGAN_VIEW_mesh.png, ORGAN_VIEW_field.png and ORGAN_VIEW_diff.png per result,
+/// validation.json ({"context": ..., "results": [per organ and view: all metrics]}) and
+/// validation.md (the same as a table) into dir, each file atomically. Metric definitions:
+/// docs/rendering.md.
+void writeValidation(const std::string& dir, const std::vector<OrganValidation>& results,
+                     const ValidationContext& context = {});
+
+/// @brief The results as a Markdown table (organ, view, covered pixels, silhouette mismatch %,
+/// mean and max depth difference mm, mean depth difference in voxels when the voxel size is known).
+std::string validationMarkdown(const std::vector<OrganValidation>& results,
+                               const ValidationContext& context = {});
 
 } // namespace handvdb

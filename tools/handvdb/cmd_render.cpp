@@ -3,6 +3,8 @@
 
 #include "core/Error.h"
 #include "io/PngIo.h"
+#include "io/RigFile.h"
+#include "pipeline/OrganFields.h"
 #include "render/Renderer.h"
 #include "render/VdbScene.h"
 
@@ -44,12 +46,21 @@ void runRender(const RenderArgs& a) {
     if (a.vdb.empty() == a.rig.empty()) throw Error("render: give exactly one of --vdb and --rig");
     if (a.width <= 0 || a.height <= 0 || a.width > 16384 || a.height > 16384)
         throw Error("render: --width and --height must be in 1..16384");
+    if (!(a.skinOpacity >= 0 && a.skinOpacity <= 1))
+        throw Error("render: --skin-opacity must be in [0, 1]");
     RenderScene scene;
-    if (!a.rig.empty())
-        throw Error("render: --rig is not available yet (needs the rig pipeline); use --vdb");
-    scene = loadVdbScene(a.vdb, splitList(a.organs), a.skinOpacity);
+    Rig rig; // the rig's fields point into it: it lives until the render is done
+    if (!a.rig.empty()) {
+        rig = readRigFile(a.rig);
+        const Pose pose = a.pose.empty() ? restPose(rig) : readPoseFile(rig, a.pose);
+        for (auto& [name, field] : selectOrgans(organFields(rig, pose), splitList(a.organs), "render"))
+            scene.organs.push_back(fieldOrgan(name, field, name == "skin" ? a.skinOpacity : 1.0));
+    } else {
+        scene = loadVdbScene(a.vdb, splitList(a.organs), a.skinOpacity);
+    }
     const Aabb bounds = scene.bounds();
-    if (bounds.empty()) throw Error("render: " + a.vdb + ": the organ grids have no surface");
+    if (bounds.empty())
+        throw Error("render: " + (a.vdb.empty() ? a.rig : a.vdb) + ": the organs have no surface");
 
     Camera camera;
     if (!a.eye.empty()) {

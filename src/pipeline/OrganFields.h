@@ -1,0 +1,30 @@
+#pragma once
+/// @file OrganFields.h
+/// @brief Every organ function a rig has, for one pose: the one place where organs are listed, so
+/// that the renderer, the validator and (later) the sampler see the same set. World mm, negative
+/// inside. Today the rig has bones only; tendons, muscles and skin are added here.
+
+#include "field/Field.h"
+#include "skeleton/Pose.h"
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace handvdb {
+
+/// @brief The organs of rig in pose, in drawing order (bone, then tendon, muscle, skin as they
+/// come), each as (name, field). marginMm dilates the primitives' bounds beyond their surface
+/// (the sampler needs it to cover its narrow band; the renderer only needs it > 0). The fields
+/// point into rig, which must outlive them.
+std::vector<std::pair<std::string, OrganField>> organFields(const Rig& rig, const Pose& pose,
+                                                            double marginMm = 4.0);
+
+/// @brief Keeps the organs named in wanted, in the order given (empty: all of them). A name the
+/// rig has no organ for is a handvdb::Error listing the organs available, prefixed by command
+/// (e.g. "render").
+std::vector<std::pair<std::string, OrganField>>
+selectOrgans(const std::vector<std::pair<std::string, OrganField>>& organs,
+             const std::vector<std::string>& wanted, const std::string& command);
+
+} // namespace handvdb
