@@ -113,8 +113,14 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
     return grid;
 }
 
-std::string levelSetProblems(const openvdb::FloatGrid& grid) {
-    return openvdb::tools::checkLevelSet(grid);
+std::string levelSetProblems(const openvdb::FloatGrid& grid, int checks) {
+    return openvdb::tools::checkLevelSet(grid, size_t(checks));
+}
+
+size_t eikonalViolations(const openvdb::FloatGrid& grid) {
+    openvdb::tools::CheckLevelSet<openvdb::FloatGrid> check(grid);
+    check.checkEikonal(/*updateMask=*/true);
+    return check.mask() ? size_t(check.mask()->activeVoxelCount()) : 0;
 }
 
 } // namespace handvdb

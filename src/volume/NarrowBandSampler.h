@@ -28,7 +28,9 @@ struct NarrowBandStats {
 /// @brief Level set (GRID_LEVEL_SET, negative inside, distances in mm, world = index * voxel
 /// size, background = halfWidth * voxel) of `field`, named `gridName`. Every connected piece of
 /// surface must hold at least one seed point (world mm, on or within a voxel of the surface).
-/// Passes openvdb::tools::checkLevelSet. Multithreaded with TBB; the result does not depend on
+/// Passes checkLevelSet's checks 1-8; the Eikonal check (9) can flag a few voxels per thousand
+/// where two surfaces come closer than about a voxel (bones at joints, see docs/performance.md).
+/// Multithreaded with TBB; the result does not depend on
 /// the thread count.
 openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
                                          const std::vector<Vec3>& seedPointsMm,
@@ -36,7 +38,10 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
                                          const NarrowBandOptions& options,
                                          NarrowBandStats* statsOut = nullptr);
 
-/// @brief checkLevelSet's verdict, empty when the grid is a valid level set.
-std::string levelSetProblems(const openvdb::FloatGrid& grid);
+/// @brief checkLevelSet's verdict (checks 1..checks), empty when the grid is a valid level set.
+std::string levelSetProblems(const openvdb::FloatGrid& grid, int checks = 9);
+
+/// @brief Zero-crossing voxels whose gradient norm checkLevelSet's Eikonal test rejects.
+size_t eikonalViolations(const openvdb::FloatGrid& grid);
 
 } // namespace handvdb

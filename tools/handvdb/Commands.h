@@ -15,5 +15,6 @@ void addSkeletonCommand(CLI::App& app);
 void addMeshCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);
 void addValidateCommand(CLI::App& app);
+void addDemoCommand(CLI::App& app);
 
 } // namespace handvdb::cli

@@ -2,6 +2,7 @@
 
 #include "io/RigFile.h"
 #include "io/SkeletonObj.h"
+#include "skeleton/DefaultHand.h"
 #include "skeleton/Rig.h"
 
 #include <chrono>
@@ -11,18 +12,19 @@ namespace handvdb::cli {
 
 void addPrepareCommand(CLI::App& app) {
     struct Args {
-        std::string skeleton, out;
+        std::string skeleton = "builtin", out;
     };
     auto args = std::make_shared<Args>();
     auto* cmd = app.add_subcommand(
         "prepare", "Rig a skeleton: bone parents, rotation centres, frames and HRBF shapes -> rig.json");
     cmd->add_option("--skeleton", args->skeleton,
-                    "skeleton mesh: OBJ with one group per bone, or a folder of per-bone STL files")
-        ->required();
+                    "skeleton mesh: OBJ with one group per bone, a folder of per-bone STL files, or "
+                    "'builtin' (the default) for the built-in hand");
     cmd->add_option("--out", args->out, "rig file to write (JSON)")->required();
     cmd->callback([args] {
         const auto t0 = std::chrono::steady_clock::now();
-        const auto bones = readSkeleton(args->skeleton);
+        const auto bones = args->skeleton == "builtin" ? buildDefaultHandSkeleton()
+                                                       : readSkeleton(args->skeleton);
         Rig rig = buildRig(bones);
         rig.source = args->skeleton;
         writeRigFile(rig, args->out);

@@ -20,6 +20,8 @@ int main(int argc, char** argv) {
     handvdb::cli::addRenderCommand(app);
     handvdb::cli::addValidateCommand(app);
 
+    handvdb::cli::addDemoCommand(app);
+
     openvdb::initialize();
     try {
         app.parse(argc, argv);
