@@ -1,4 +1,5 @@
 # Entry points: `make demo` runs the main job on the built-in hand, `make test` runs the tests.
+MAKEFLAGS += --no-print-directory
 BUILD ?= build
 JOBS ?= $(shell nproc)
 OUT ?= demo-out
