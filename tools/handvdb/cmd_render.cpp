@@ -4,6 +4,7 @@
 #include "core/Error.h"
 #include "io/PngIo.h"
 #include "io/RigFile.h"
+#include "pipeline/HandBounds.h"
 #include "pipeline/OrganFields.h"
 #include "render/Renderer.h"
 #include "render/VdbScene.h"
@@ -17,7 +18,7 @@ namespace handvdb::cli {
 namespace {
 
 struct RenderArgs {
-    std::string vdb, rig, pose, view = "palmar", out, organs;
+    std::string vdb, rig, pose, view = "palmar", out, organs, frame = "hand";
     int width = 800, height = 800;
     double skinOpacity = 1.0;
     std::vector<double> eye, target, up;
@@ -50,15 +51,17 @@ void runRender(const RenderArgs& a) {
         throw Error("render: --skin-opacity must be in [0, 1]");
     RenderScene scene;
     Rig rig; // the rig's fields point into it: it lives until the render is done
+    Aabb bounds;
     if (!a.rig.empty()) {
         rig = readRigFile(a.rig);
         const Pose pose = a.pose.empty() ? restPose(rig) : readPoseFile(rig, a.pose);
         for (auto& [name, field] : selectOrgans(organFields(rig, pose), splitList(a.organs), "render"))
             scene.organs.push_back(fieldOrgan(name, field, name == "skin" ? a.skinOpacity : 1.0));
+        bounds = handViewBounds(rig, worldFromBone(rig, pose), a.frame);
     } else {
         scene = loadVdbScene(a.vdb, splitList(a.organs), a.skinOpacity);
+        bounds = scene.bounds();
     }
-    const Aabb bounds = scene.bounds();
     if (bounds.empty())
         throw Error("render: " + (a.vdb.empty() ? a.rig : a.vdb) + ": the organs have no surface");
 
@@ -105,6 +108,9 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--height", args->height, "Image height (pixels)")->capture_default_str();
     cmd->add_option("--organs", args->organs,
                     "Comma-separated organs to draw (default: all of bone,tendon,muscle,skin present)");
+    cmd->add_option("--frame", args->frame,
+                    "--rig views framed on: hand (hand bones + wrist end of the forearm) or all")
+        ->capture_default_str();
     cmd->add_option("--skin-opacity", args->skinOpacity, "Skin opacity in [0,1]")->capture_default_str();
     cmd->add_option("--eye", args->eye, "Explicit camera eye x,y,z (mm), overrides --view")
         ->expected(3)->delimiter(',');

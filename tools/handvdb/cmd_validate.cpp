@@ -5,6 +5,7 @@
 #include "core/Error.h"
 #include "io/RigFile.h"
 #include "pipeline/Frame.h"
+#include "pipeline/HandBounds.h"
 #include "pipeline/OrganFields.h"
 #include "polygonize/MarchingTetrahedra.h"
 #include "render/Validation.h"
@@ -19,7 +20,7 @@ namespace handvdb::cli {
 namespace {
 
 struct ValidateArgs {
-    std::string rig, pose, outDir, views = "palmar,dorsal,radial", organs;
+    std::string rig, pose, outDir, views = "palmar,dorsal,radial", organs, frame = "hand";
     double voxel = 0.5;
     int width = 512, height = 512;
     int ao = 8;
@@ -50,6 +51,7 @@ void runValidate(const ValidateArgs& a) {
     const Rig rig = readRigFile(a.rig);
     const Pose pose = a.pose.empty() ? restPose(rig) : readPoseFile(rig, a.pose);
     const auto organs = selectOrgans(organFields(rig, pose), splitNames(a.organs), "validate");
+    const Aabb bounds = handViewBounds(rig, worldFromBone(rig, pose), a.frame);
 
     auto t0 = std::chrono::steady_clock::now();
     FrameOptions frameOptions;
@@ -60,7 +62,6 @@ void runValidate(const ValidateArgs& a) {
 
     std::vector<OrganField> fields;
     std::vector<TriangleMesh> meshes;
-    Aabb bounds;
     for (const auto& [name, field] : organs) {
         openvdb::FloatGrid::ConstPtr grid;
         for (const auto& g : frame.grids)
@@ -74,7 +75,6 @@ void runValidate(const ValidateArgs& a) {
             throw Error("validate: the '" + name + "' grid has no surface at " +
                         std::to_string(a.voxel) + " mm");
         fields.push_back(field);
-        bounds.expand(field.bounds());
     }
 
     RenderOptions options;
@@ -116,6 +116,9 @@ void addValidateCommand(CLI::App& app) {
         ->required();
     cmd->add_option("--views", args->views, "Comma-separated views")->capture_default_str();
     cmd->add_option("--organs", args->organs, "Comma-separated organs (default: all the rig has)");
+    cmd->add_option("--frame", args->frame,
+                    "Views framed on: hand (hand bones + wrist end of the forearm) or all")
+        ->capture_default_str();
     cmd->add_option("--width", args->width, "Image width (pixels)")->capture_default_str();
     cmd->add_option("--height", args->height, "Image height (pixels)")->capture_default_str();
     cmd->add_option("--ao", args->ao, "Ambient-occlusion rays per point (0 = off; metrics do not "
