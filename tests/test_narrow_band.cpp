@@ -3,6 +3,7 @@
 #include "field/Hrbf.h"
 #include "io/SkeletonObj.h"
 #include "organs/BoneField.h"
+#include "skeleton/DefaultHand.h"
 #include "skeleton/Rig.h"
 #include "volume/NarrowBandSampler.h"
 
@@ -107,55 +108,47 @@ TEST(NarrowBand, SameGridWithOneAndTwoThreads) {
         ASSERT_EQ(it.getValue(), acc.getValue(it.getCoord())) << it.getCoord();
 }
 
-TEST(NarrowBandMyoHand, BoneLevelSetIsValidAndMatchesMeshArea) {
-    HANDVDB_REQUIRE_MYOHAND(dir);
-    const auto bones = readSkeletonObj(dir + "/bones.obj");
+namespace {
+
+// Samples a skeleton's rest-pose bones and checks the level set: checks 1-8 of checkLevelSet
+// (class, background, no active tiles, finite, range, inactive values) exactly; the Eikonal
+// check flags voxels where bones come within about a voxel of each other (joints) or a scan has
+// sub-voxel dimples (OpenVDB's meshToLevelSet on the same meshes shows the same), so those are
+// bounded; the area matches the input meshes' (less the small overlaps and closed gaps at joints).
+NarrowBandStats expectValidRestBoneGrid(const std::vector<NamedMesh>& bones, double voxelMm,
+                                        double maxEikonalFraction, double minAreaRatio) {
     const Rig rig = buildRig(bones);
     std::vector<Rigid> rest;
     for (const RigBone& b : rig.bones) rest.push_back(b.worldFromBoneRest());
     NarrowBandOptions opt;
-    opt.voxelSizeMm = 0.5;
-    NarrowBandStats stats;
-    auto grid = sampleNarrowBand(boneField(rig, rest, 3.0), boneSurfacePoints(rig, rest), "bone",
-                                 opt, &stats);
-    // Checks 1-8 (class, background, no active tiles, finite, range, inactive values) hold
-    // exactly. The Eikonal check flags voxels where bones come within about a voxel of each other
-    // (joints) or the scan has sub-voxel dimples; OpenVDB's meshToLevelSet on the same meshes
-    // shows the same. Keep them rare.
-    EXPECT_EQ(levelSetProblems(*grid, 8), "");
-    EXPECT_LT(double(eikonalViolations(*grid)), 1e-3 * double(stats.activeVoxels));
-    // Hand bones only (the forearm meshes are coarse and open): compare areas bone by bone would
-    // need separate grids; the union's area is the sum minus the small overlaps at joints.
-    double meshAreaSum = 0;
-    for (const NamedMesh& b : bones) meshAreaSum += meshArea(b.mesh);
-    const double area = openvdb::tools::levelSetArea(*grid);
-    EXPECT_GT(area, 0.90 * meshAreaSum);
-    EXPECT_LT(area, 1.02 * meshAreaSum);
-    EXPECT_LT(double(stats.fieldEvaluations), 4.0 * double(stats.activeVoxels));
-    std::printf("MyoHand bones at 0.5 mm: %zu active voxels, %zu evaluations, area %.0f mm^2 vs "
-                "meshes %.0f mm^2\n",
-                stats.activeVoxels, stats.fieldEvaluations, area, meshAreaSum);
-}
-
-#include "skeleton/DefaultHand.h"
-
-TEST(NarrowBandDefaultHand, BoneLevelSetIsValid) {
-    const auto bones = buildDefaultHandSkeleton();
-    const Rig rig = buildRig(bones);
-    std::vector<Rigid> rest;
-    for (const RigBone& b : rig.bones) rest.push_back(b.worldFromBoneRest());
-    NarrowBandOptions opt;
-    opt.voxelSizeMm = 1.0;
+    opt.voxelSizeMm = voxelMm;
     NarrowBandStats stats;
     auto grid = sampleNarrowBand(boneField(rig, rest, 4.0), boneSurfacePoints(rig, rest), "bone",
                                  opt, &stats);
     EXPECT_EQ(levelSetProblems(*grid, 8), "");
-    // At 1 mm every joint gap (0.6 mm) is below a voxel: more flagged voxels than at 0.5 mm.
-    EXPECT_LT(double(eikonalViolations(*grid)), 5e-3 * double(stats.activeVoxels));
+    EXPECT_LT(double(eikonalViolations(*grid)), maxEikonalFraction * double(stats.activeVoxels));
     double meshAreaSum = 0;
     for (const NamedMesh& b : bones) meshAreaSum += meshArea(b.mesh);
     const double area = openvdb::tools::levelSetArea(*grid);
-    // At 1 mm the 0.6 mm joint gaps close, which removes a little area.
-    EXPECT_GT(area, 0.85 * meshAreaSum);
+    EXPECT_GT(area, minAreaRatio * meshAreaSum);
     EXPECT_LT(area, 1.02 * meshAreaSum);
+    std::printf("bones at %.2f mm: %zu active voxels, %zu evaluations, area %.0f mm^2 vs meshes "
+                "%.0f mm^2\n",
+                voxelMm, stats.activeVoxels, stats.fieldEvaluations, area, meshAreaSum);
+    return stats;
+}
+
+} // namespace
+
+TEST(NarrowBandMyoHand, BoneLevelSetIsValidAndMatchesMeshArea) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    const NarrowBandStats stats =
+        expectValidRestBoneGrid(readSkeletonObj(dir + "/bones.obj"), 0.5, 1e-3, 0.90);
+    EXPECT_LT(double(stats.fieldEvaluations), 4.0 * double(stats.activeVoxels));
+}
+
+TEST(NarrowBandDefaultHand, BoneLevelSetIsValid) {
+    // At 1 mm every joint gap (0.6 mm) is below a voxel: more flagged voxels, and the closed gaps
+    // remove a little area.
+    expectValidRestBoneGrid(buildDefaultHandSkeleton(), 1.0, 5e-3, 0.85);
 }
