@@ -42,6 +42,11 @@ class OrganField {
     /// Union of the primitives' bounds.
     const Aabb& bounds() const { return bounds_; }
 
+    /// Points on the zero set (world mm), at least one per connected piece: where the sampler's
+    /// flood starts. Set by whoever builds the organ.
+    const std::vector<Vec3>& surfacePoints() const { return surfacePoints_; }
+    void setSurfacePoints(std::vector<Vec3> points) { surfacePoints_ = std::move(points); }
+
     /// Minimum over the primitives whose bounds contain p; kFarOutside when none does.
     double value(const Vec3& pWorld) const;
     /// Gradient of the primitive that attains the minimum (zero vector when none contains p).
@@ -53,6 +58,7 @@ class OrganField {
   private:
     std::string name_;
     std::vector<FieldPrimitivePtr> primitives_;
+    std::vector<Vec3> surfacePoints_;
     Aabb bounds_;
 };
 

@@ -4,7 +4,7 @@ namespace handvdb {
 
 HrbfBonePrimitive::HrbfBonePrimitive(const Hrbf* hrbf, const Aabb& boundsBone,
                                      const Rigid& worldFromBone, double marginMm)
-    : hrbf_(hrbf), localBounds_(boundsBone.dilated(marginMm)),
+    : hrbf_(hrbf), marginMm_(marginMm), localBounds_(boundsBone.dilated(marginMm)),
       worldBounds_(localBounds_.transformed(worldFromBone)), worldFromBone_(worldFromBone),
       boneFromWorld_(worldFromBone.inverse()) {}
 
@@ -16,7 +16,8 @@ double HrbfBonePrimitive::valueAndGradient(const Vec3& pWorld, Vec3& gradientOut
         const Vec3 away = q - nearest;
         const double d = away.norm();
         gradientOut = worldFromBone_.linear() * (d > 0 ? Vec3(away / d) : Vec3(Vec3::UnitX()));
-        return d + 1.0;
+        // The box is the vertex bounds grown by the margin, so the surface is at least that far.
+        return d + marginMm_;
     }
     Vec3 g;
     const double f = hrbf_->valueAndGradient(q, g);
@@ -41,7 +42,9 @@ OrganField boneField(const Rig& rig, const std::vector<Rigid>& worldFromBone, do
     for (size_t i = 0; i < rig.bones.size(); ++i)
         prims.push_back(std::make_shared<HrbfBonePrimitive>(
             &rig.bones[i].hrbf, rig.bones[i].boundsBone, worldFromBone[i], marginMm));
-    return OrganField("bone", std::move(prims));
+    OrganField organ("bone", std::move(prims));
+    organ.setSurfacePoints(boneSurfacePoints(rig, worldFromBone));
+    return organ;
 }
 
 std::vector<Vec3> boneSurfacePoints(const Rig& rig, const std::vector<Rigid>& worldFromBone) {

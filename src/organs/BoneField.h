@@ -12,7 +12,8 @@ namespace handvdb {
 
 /// @brief One bone: value(p) = f(q) / |grad f(q)| with q = boneFromWorld * p, a first-order
 /// signed distance (mm) to the HRBF surface. Bounds: the bone's vertex bounds dilated by
-/// marginMm, in its frame; outside them the value is the (positive) distance to that box.
+/// marginMm, in its frame; outside them the value is the distance to that box plus the margin
+/// (a lower bound of the distance to the bone, continuous with the HRBF near the box).
 class HrbfBonePrimitive : public FieldPrimitive {
   public:
     HrbfBonePrimitive(const Hrbf* hrbf, const Aabb& boundsBone, const Rigid& worldFromBone,
@@ -26,11 +27,13 @@ class HrbfBonePrimitive : public FieldPrimitive {
 
   private:
     const Hrbf* hrbf_; // owned by the rig, which outlives the field
+    double marginMm_;
     Aabb localBounds_, worldBounds_;
     Rigid worldFromBone_, boneFromWorld_;
 };
 
-/// @brief The bone organ for a pose: one HrbfBonePrimitive per rig bone. The rig must outlive it.
+/// @brief The bone organ for a pose: one HrbfBonePrimitive per rig bone, with the HRBF centres as
+/// its surface points. The rig must outlive it.
 OrganField boneField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
                      double marginMm = 4.0);
 

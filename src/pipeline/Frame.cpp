@@ -2,7 +2,7 @@
 
 #include "core/Error.h"
 #include "io/VdbFile.h"
-#include "organs/BoneField.h"
+#include "pipeline/OrganFields.h"
 
 #include <chrono>
 #include <cmath>
@@ -56,20 +56,20 @@ FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& op
     FrameResult frame;
     frame.pose = pose.source;
     frame.voxelSizeMm = options.voxelSizeMm;
-    const std::vector<Rigid> world = worldFromBone(rig, pose);
-
     NarrowBandOptions nb;
     nb.voxelSizeMm = options.voxelSizeMm;
     nb.halfWidthVoxels = options.halfWidthVoxels;
-    const auto t0 = std::chrono::steady_clock::now();
-    OrganSampling bones{"bone", {}, 0};
-    // The HRBF box margin must cover the band so that every band voxel sees its bone.
-    const OrganField boneOrgan =
-        boneField(rig, world, std::max(4.0, (nb.halfWidthVoxels + 1) * nb.voxelSizeMm));
-    frame.grids.push_back(
-        sampleNarrowBand(boneOrgan, boneSurfacePoints(rig, world), "bone", nb, &bones.stats));
-    bones.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    frame.organs.push_back(bones);
+    // Primitive boxes must cover the band so that every band voxel sees its primitive.
+    const double marginMm = std::max(4.0, (nb.halfWidthVoxels + 1) * nb.voxelSizeMm);
+    for (const auto& [name, field] : organFields(rig, pose, marginMm)) {
+        const auto t0 = std::chrono::steady_clock::now();
+        OrganSampling sampling{name, {}, 0};
+        frame.grids.push_back(
+            sampleNarrowBand(field, field.surfacePoints(), name, nb, &sampling.stats));
+        sampling.seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        frame.organs.push_back(sampling);
+    }
     return frame;
 }
 
