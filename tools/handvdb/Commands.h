@@ -6,7 +6,13 @@
 
 #include <CLI/CLI.hpp>
 
+#include <string>
+#include <vector>
+
 namespace handvdb::cli {
+
+/// Splits "a, b,c" into {"a", "b", "c"} (blanks trimmed, empty items dropped).
+std::vector<std::string> splitList(const std::string& commaSeparated);
 
 void addPrepareCommand(CLI::App& app);
 void addSampleCommand(CLI::App& app);

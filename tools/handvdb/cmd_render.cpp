@@ -30,17 +30,6 @@ struct RenderArgs {
     bool alpha = false;
 };
 
-std::vector<std::string> splitList(const std::string& s) {
-    std::vector<std::string> out;
-    std::stringstream in(s);
-    std::string item;
-    while (std::getline(in, item, ',')) {
-        const auto b = item.find_first_not_of(" \t"), e = item.find_last_not_of(" \t");
-        if (b != std::string::npos) out.push_back(item.substr(b, e - b + 1));
-    }
-    return out;
-}
-
 Vec3 vec3Of(const std::vector<double>& v) { return Vec3(v[0], v[1], v[2]); }
 
 void runRender(const RenderArgs& a) {

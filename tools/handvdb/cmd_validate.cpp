@@ -26,17 +26,6 @@ struct ValidateArgs {
     int ao = 8;
 };
 
-std::vector<std::string> splitNames(const std::string& s) {
-    std::vector<std::string> out;
-    std::stringstream in(s);
-    std::string item;
-    while (std::getline(in, item, ',')) {
-        const auto b = item.find_first_not_of(" \t"), e = item.find_last_not_of(" \t");
-        if (b != std::string::npos) out.push_back(item.substr(b, e - b + 1));
-    }
-    return out;
-}
-
 double secondsSince(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -44,13 +33,13 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
 void runValidate(const ValidateArgs& a) {
     if (a.width <= 0 || a.height <= 0 || a.width > 16384 || a.height > 16384)
         throw Error("validate: --width and --height must be in 1..16384");
-    const std::vector<std::string> views = splitNames(a.views);
+    const std::vector<std::string> views = splitList(a.views);
     if (views.empty()) throw Error("validate: --views is empty");
     for (const auto& v : views) cameraPresetDirection(v); // unknown view: fail before any work
 
     const Rig rig = readRigFile(a.rig);
     const Pose pose = a.pose.empty() ? restPose(rig) : readPoseFile(rig, a.pose);
-    const auto organs = selectOrgans(organFields(rig, pose), splitNames(a.organs), "validate");
+    const auto organs = selectOrgans(organFields(rig, pose), splitList(a.organs), "validate");
     const Aabb bounds = handViewBounds(rig, worldFromBone(rig, pose), a.frame);
 
     auto t0 = std::chrono::steady_clock::now();

@@ -1,0 +1,19 @@
+// Small parsing helpers shared by the subcommands.
+#include "Commands.h"
+
+#include <sstream>
+
+namespace handvdb::cli {
+
+std::vector<std::string> splitList(const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream in(s);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+        const auto b = item.find_first_not_of(" \t"), e = item.find_last_not_of(" \t");
+        if (b != std::string::npos) out.push_back(item.substr(b, e - b + 1));
+    }
+    return out;
+}
+
+} // namespace handvdb::cli
