@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <unistd.h>
 
 namespace handvdb::test {
 
@@ -20,9 +21,11 @@ inline std::string myohandDir() {
     if (dirVar.empty())                                                                            \
     GTEST_SKIP() << "MyoHand data not found (set HANDVDB_DATA or provide ../shared/data/myohand)"
 
-/// A fresh empty folder under the build's temp dir, removed and re-created.
+/// A fresh empty folder under the temp dir, removed and re-created. The process id is part of
+/// the name because ctest runs tests in parallel processes that may ask for the same name.
 inline std::string scratchDir(const std::string& name) {
-    auto dir = std::filesystem::temp_directory_path() / ("handvdb_test_" + name);
+    auto dir = std::filesystem::temp_directory_path() /
+               ("handvdb_test_" + name + "_" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     return dir.string();
