@@ -159,6 +159,7 @@ TEST(Cli, PrepareSampleInfoOnTheBuiltInHand) {
     EXPECT_FALSE(std::filesystem::exists(dir + "/bad.vdb"));
     EXPECT_NE(run("prepare --skeleton " + dir + "/nothing.obj --out " + dir + "/r2.json"), 0);
     EXPECT_FALSE(std::filesystem::exists(dir + "/r2.json"));
+    EXPECT_EQ(run("no-such-subcommand"), 2 << 8); // std::system's status: exit code 2
     for (const std::string sub : {"prepare", "sample", "info", "demo", "skeleton"})
         EXPECT_EQ(run(sub + " --help"), 0) << sub;
 }

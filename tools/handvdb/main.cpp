@@ -22,6 +22,20 @@ int main(int argc, char** argv) {
 
     handvdb::cli::addDemoCommand(app);
 
+    if (argc > 1 && argv[1][0] != '-') {
+        bool known = false;
+        std::string names;
+        for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+            known = known || sub->get_name() == argv[1];
+            names += (names.empty() ? "" : ", ") + sub->get_name();
+        }
+        if (!known) {
+            std::cerr << "handvdb: unknown subcommand '" << argv[1] << "' (subcommands: " << names
+                      << ")\n";
+            return 2;
+        }
+    }
+
     openvdb::initialize();
     try {
         app.parse(argc, argv);
