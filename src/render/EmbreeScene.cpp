@@ -45,6 +45,33 @@ struct RayContext {
     double bestT;
 };
 
+// The double-precision ray the field callbacks march along (Embree's own ray is float).
+void initRayContext(const Vec3& origin, const Vec3& dir, double tFar, RayContext& rc) {
+    rtcInitIntersectContext(&rc.context);
+    for (int a = 0; a < 3; ++a) {
+        rc.org[a] = origin[a];
+        rc.dir[a] = dir[a];
+    }
+    rc.bestT = tFar;
+}
+
+RTCRay makeRay(const Vec3& origin, const Vec3& dir, double tNear, double tFar, unsigned mask) {
+    RTCRay ray;
+    ray.org_x = float(origin.x());
+    ray.org_y = float(origin.y());
+    ray.org_z = float(origin.z());
+    ray.dir_x = float(dir.x());
+    ray.dir_y = float(dir.y());
+    ray.dir_z = float(dir.z());
+    ray.tnear = float(tNear);
+    ray.tfar = float(tFar);
+    ray.time = 0.0f;
+    ray.mask = mask; // Debian's Embree is built with ray masks: 0 would hide everything
+    ray.id = 0;
+    ray.flags = 0;
+    return ray;
+}
+
 void fieldBounds(const RTCBoundsFunctionArguments* args) {
     const auto* data = static_cast<const FieldData*>(args->geometryUserPtr);
     // Pad by a few float ulps so that rounding never cuts the primitive's box.
@@ -257,25 +284,9 @@ EmbreeScene::~EmbreeScene() = default;
 SurfaceHit EmbreeScene::intersect(const Vec3& origin, const Vec3& dir, double tNear, double tFar,
                                   unsigned mask) const {
     RayContext rc;
-    rtcInitIntersectContext(&rc.context);
-    for (int a = 0; a < 3; ++a) {
-        rc.org[a] = origin[a];
-        rc.dir[a] = dir[a];
-    }
-    rc.bestT = tFar;
+    initRayContext(origin, dir, tFar, rc);
     RTCRayHit rh;
-    rh.ray.org_x = float(origin.x());
-    rh.ray.org_y = float(origin.y());
-    rh.ray.org_z = float(origin.z());
-    rh.ray.dir_x = float(dir.x());
-    rh.ray.dir_y = float(dir.y());
-    rh.ray.dir_z = float(dir.z());
-    rh.ray.tnear = float(tNear);
-    rh.ray.tfar = float(tFar);
-    rh.ray.time = 0.0f;
-    rh.ray.mask = mask; // Debian's Embree is built with ray masks: 0 would hide everything
-    rh.ray.id = 0;
-    rh.ray.flags = 0;
+    rh.ray = makeRay(origin, dir, tNear, tFar, mask);
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
@@ -313,25 +324,8 @@ SurfaceHit EmbreeScene::intersect(const Vec3& origin, const Vec3& dir, double tN
 bool EmbreeScene::occluded(const Vec3& origin, const Vec3& dir, double tNear, double tFar,
                            unsigned mask) const {
     RayContext rc;
-    rtcInitIntersectContext(&rc.context);
-    for (int a = 0; a < 3; ++a) {
-        rc.org[a] = origin[a];
-        rc.dir[a] = dir[a];
-    }
-    rc.bestT = tFar;
-    RTCRay ray;
-    ray.org_x = float(origin.x());
-    ray.org_y = float(origin.y());
-    ray.org_z = float(origin.z());
-    ray.dir_x = float(dir.x());
-    ray.dir_y = float(dir.y());
-    ray.dir_z = float(dir.z());
-    ray.tnear = float(tNear);
-    ray.tfar = float(tFar);
-    ray.time = 0.0f;
-    ray.mask = mask;
-    ray.id = 0;
-    ray.flags = 0;
+    initRayContext(origin, dir, tFar, rc);
+    RTCRay ray = makeRay(origin, dir, tNear, tFar, mask);
     rtcOccluded1(impl_->scene, &rc.context, &ray);
     return ray.tfar < 0.0f;
 }
