@@ -21,6 +21,7 @@ struct Part {
     std::string name;
     const TriangleMesh* mesh;
     Rgb color;
+    const std::vector<Rgb>* vertexColors = nullptr; ///< per vertex; overrides color when set
 };
 
 /// Names go into OBJ/MTL statements and PLY comments, which end at white space.
@@ -72,13 +73,15 @@ template <typename T> void put(std::string& buf, T value) {
     buf.append(bytes, sizeof(T));
 }
 
-void appendPlyVertices(const TriangleMesh& mesh, const Rgb& color, std::string& buf) {
+void appendPlyVertices(const TriangleMesh& mesh, const Rgb& uniformColor,
+                       const std::vector<Rgb>* vertexColors, std::string& buf) {
     std::vector<Vec3> storage;
     const std::vector<Vec3>& normals = normalsOf(mesh, storage);
     buf.reserve(buf.size() + mesh.vertices.size() * 27);
     for (size_t i = 0; i < mesh.vertices.size(); ++i) {
         for (int a = 0; a < 3; ++a) put(buf, float(mesh.vertices[i][a]));
         for (int a = 0; a < 3; ++a) put(buf, float(normals[i][a]));
+        const Rgb& color = vertexColors ? (*vertexColors)[i] : uniformColor;
         put(buf, color.r);
         put(buf, color.g);
         put(buf, color.b);
@@ -124,7 +127,7 @@ void writePly(const std::vector<Part>& organs, bool withOrganComments, const std
         std::string buf;
         for (const Part& o : organs) {
             buf.clear();
-            appendPlyVertices(*o.mesh, o.color, buf);
+            appendPlyVertices(*o.mesh, o.color, o.vertexColors, buf);
             out.write(buf);
         }
         size_t offset = 0;
@@ -245,6 +248,14 @@ std::vector<Part> partsOf(const std::vector<OrganMesh>& organs) {
 
 void writeMeshPly(const TriangleMesh& mesh, const Rgb& color, const std::string& path) {
     writePly({Part{"", &mesh, color}}, false, path);
+}
+
+void writeMeshPlyVertexColors(const TriangleMesh& mesh, const std::vector<Rgb>& vertexColors,
+                              const std::string& path) {
+    if (vertexColors.size() != mesh.vertices.size())
+        throw Error(path + ": " + std::to_string(vertexColors.size()) + " vertex colours for " +
+                    std::to_string(mesh.vertices.size()) + " vertices");
+    writePly({Part{"", &mesh, Rgb{}, &vertexColors}}, false, path);
 }
 
 void writeScenePly(const std::vector<OrganMesh>& organs, const std::string& path) {

@@ -25,6 +25,11 @@ struct OrganMesh {
 /// range or a failed write.
 void writeMeshPly(const TriangleMesh& mesh, const Rgb& color, const std::string& path);
 
+/// @brief The same PLY layout with one colour per vertex (e.g. a heat map of distances);
+/// vertexColors.size() must equal the vertex count (handvdb::Error otherwise).
+void writeMeshPlyVertexColors(const TriangleMesh& mesh, const std::vector<Rgb>& vertexColors,
+                              const std::string& path);
+
 /// @brief Wavefront OBJ (`v`, `vn`, `f a//a b//b c//c`, one object and material named
 /// `materialName`) plus its material library at `path` with the extension replaced by `.mtl`
 /// (`newmtl materialName`, `Kd` = color / 255). Floats are written in their shortest exact form.

@@ -21,6 +21,8 @@ void addSkeletonCommand(CLI::App& app);
 void addMeshCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);
 void addValidateCommand(CLI::App& app);
+void addCompareCommand(CLI::App& app);
+void addConvergeCommand(CLI::App& app);
 void addDemoCommand(CLI::App& app);
 
 } // namespace handvdb::cli

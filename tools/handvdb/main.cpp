@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
     handvdb::cli::addMeshCommand(app);
     handvdb::cli::addRenderCommand(app);
     handvdb::cli::addValidateCommand(app);
+    handvdb::cli::addCompareCommand(app);
+    handvdb::cli::addConvergeCommand(app);
 
     handvdb::cli::addDemoCommand(app);
 
