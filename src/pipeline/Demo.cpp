@@ -1,15 +1,14 @@
 #include "pipeline/Demo.h"
 
-#include "core/OrganColors.h"
-#include "io/MeshWriter.h"
+#include "core/Error.h"
+#include "io/AtomicFile.h"
 #include "io/PngIo.h"
+#include "io/RigFile.h"
 #include "io/SkeletonObj.h"
-#include "pipeline/Frame.h"
-#include "polygonize/MarchingTetrahedra.h"
-#include "render/Camera.h"
-#include "render/Renderer.h"
+#include "render/ContactSheet.h"
 #include "skeleton/DefaultHand.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -21,13 +20,28 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-std::string format(const char* fmt, double a, double b = 0) {
+std::string format(const char* fmt, double a, double b = 0, double c = 0) {
     char buf[256];
-    std::snprintf(buf, sizeof buf, fmt, a, b);
+    std::snprintf(buf, sizeof buf, fmt, a, b, c);
     return buf;
 }
 
 } // namespace
+
+nlohmann::json indexWaveAnimation() {
+    return nlohmann::json::parse(R"({
+  "format": "handvdb-animation",
+  "version": 1,
+  "fps": 12,
+  "interpolation": "smooth",
+  "keyframes": [
+    {"frame": 1, "pose": {}},
+    {"frame": 4, "pose": {"2proxph": {"abd": 20}}},
+    {"frame": 9, "pose": {"2proxph": {"abd": -10}}},
+    {"frame": 12, "pose": {}}
+  ]
+})");
+}
 
 DemoReport runDemo(const std::string& outDir, const DemoOptions& options) {
     DemoReport report;
@@ -41,44 +55,65 @@ DemoReport runDemo(const std::string& outDir, const DemoOptions& options) {
     const std::string rigPath = outDir + "/rig.json";
     writeRigFile(rig, rigPath);
     report.files.insert(report.files.end(), {skeletonPath, rigPath});
-    report.lines.push_back(format("rigged %.0f bones in %.2f s", double(rig.bones.size()), secondsSince(t0)));
+    report.lines.push_back(format("rigged the built-in hand (%.0f bones) in %.2f s -> ",
+                                  double(rig.bones.size()), secondsSince(t0)) +
+                           rigPath);
+
+    const std::string animationPath = outDir + "/index-wave.json";
+    writeTextFileAtomically(animationPath, indexWaveAnimation().dump(2) + "\n");
+    report.files.push_back(animationPath);
+    const Animation animation = animationFromJson(rig, indexWaveAnimation(), animationPath);
 
     t0 = std::chrono::steady_clock::now();
-    FrameOptions frameOptions;
-    frameOptions.voxelSizeMm = options.voxelSizeMm;
-    const FrameResult frame = sampleFrame(rig, restPose(rig), frameOptions);
-    const std::string vdbPath = outDir + "/hand_0001.vdb";
-    writeFrameVdb(frame, vdbPath);
-    report.files.push_back(vdbPath);
-    report.lines.push_back(format("sampled the level sets at %.2f mm in %.2f s", options.voxelSizeMm,
-                                  secondsSince(t0)));
+    AnimateOptions animateOptions;
+    animateOptions.voxelSizeMm = options.voxelSizeMm;
+    animateOptions.frames = options.frames;
+    animateOptions.meshes = true;
+    animateOptions.renderViews = {"palmar", "dorsal"};
+    animateOptions.imageWidth = options.imageWidth;
+    animateOptions.imageHeight = options.imageHeight;
+    animateOptions.progress = options.progress;
+    const AnimationPlan plan = planAnimation(rig, animation, animateOptions);
+    for (const std::string& w : plan.warnings)
+        report.lines.push_back("warning: " + w);
+    const AnimateReport sequence = animate(rig, animation, plan, outDir, animateOptions);
+    report.files.insert(report.files.end(), sequence.files.begin(), sequence.files.end());
+    std::string organs;
+    for (const std::string& o : sequence.organs)
+        organs += (organs.empty() ? "" : ", ") + o;
+    const int n = plan.frames.count();
+    const double seconds = secondsSince(t0);
+    report.lines.push_back(format("index finger wave: %.0f frames at %.2f mm in %.1f s", n,
+                                  options.voxelSizeMm, seconds) +
+                           format(" (%.1f s per frame)", seconds / std::max(1, n)));
+    auto span = [&](const std::string& stem, const std::string& ext) {
+        return sequenceFileName(stem, plan.frames.first, ext) + " .. " +
+               sequenceFileName(stem, plan.frames.last, ext);
+    };
+    report.lines.push_back("  VDB sequence (grids " + organs + "): " + outDir + "/" +
+                           span("hand", "vdb"));
+    for (const std::string& organ : sequence.organs)
+        report.lines.push_back("  " + organ + " meshes: " + outDir + "/meshes/" +
+                               span(organ, "ply"));
+    report.lines.push_back("  renders: " + outDir + "/renders/" + span("palmar", "png") + ", " +
+                           span("dorsal", "png"));
 
+    // One row of tiles per view, frames left to right.
     t0 = std::chrono::steady_clock::now();
-    std::vector<OrganMesh> meshes;
-    RenderScene scene;
-    for (const auto& grid : frame.grids) {
-        auto levelSet = openvdb::gridPtrCast<openvdb::FloatGrid>(grid);
-        OrganMesh organ{grid->getName(), marchingTetrahedra(*levelSet)};
-        const std::string path = outDir + "/meshes/" + organ.organ + ".ply";
-        writeMeshPly(organ.mesh, organColor(organ.organ), path);
-        report.files.push_back(path);
-        scene.organs.push_back(meshOrgan(organ.organ, organ.mesh));
-        meshes.push_back(std::move(organ));
-    }
-    const std::string scenePath = outDir + "/meshes/scene.ply";
-    writeScenePly(meshes, scenePath);
-    report.files.push_back(scenePath);
-    report.lines.push_back(format("meshed with marching tetrahedra in %.2f s", secondsSince(t0)));
-
-    t0 = std::chrono::steady_clock::now();
-    for (const std::string view : {"palmar", "dorsal"}) {
-        const Camera camera =
-            cameraPreset(view, scene.bounds(), options.imageWidth, options.imageHeight);
-        const std::string path = outDir + "/renders/" + view + ".png";
-        writePng(path, toPngImage(renderScene(scene, camera)));
-        report.files.push_back(path);
-    }
-    report.lines.push_back(format("rendered palmar and dorsal views in %.2f s", secondsSince(t0)));
+    std::vector<PngImage> tiles;
+    std::vector<std::string> labels;
+    for (const std::string& view : animateOptions.renderViews)
+        for (int f = plan.frames.first; f <= plan.frames.last; ++f) {
+            tiles.push_back(readPng(outDir + "/renders/" + sequenceFileName(view, f, "png")));
+            labels.push_back(std::to_string(f));
+        }
+    ContactSheetOptions sheetOptions;
+    sheetOptions.columns = std::min(n, 12);
+    const std::string sheetPath = outDir + "/contact_sheet.png";
+    writePng(sheetPath, contactSheet(tiles, labels, sheetOptions));
+    report.files.push_back(sheetPath);
+    report.lines.push_back("  contact sheet (palmar row" + std::string(n > 12 ? "s" : "") +
+                           ", then dorsal): " + sheetPath);
     return report;
 }
 

@@ -23,6 +23,7 @@ void addRenderCommand(CLI::App& app);
 void addValidateCommand(CLI::App& app);
 void addCompareCommand(CLI::App& app);
 void addConvergeCommand(CLI::App& app);
+void addAnimateCommand(CLI::App& app);
 void addDemoCommand(CLI::App& app);
 
 } // namespace handvdb::cli

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
     handvdb::cli::addCompareCommand(app);
     handvdb::cli::addConvergeCommand(app);
 
+    handvdb::cli::addAnimateCommand(app);
     handvdb::cli::addDemoCommand(app);
 
     if (argc > 1 && argv[1][0] != '-') {
