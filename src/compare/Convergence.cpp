@@ -159,14 +159,17 @@ ConvergenceReport convergeRig(const Rig& rig, const Pose& pose, const std::vecto
                               const std::function<void(const std::string&)>& progress) {
     const auto start = std::chrono::steady_clock::now();
     const std::vector<double> voxels = convergenceVoxelSizes(voxelsMm, "converge");
-    const auto fields = organFields(rig, pose);
     ConvergenceReport report;
-    for (const auto& [name, field] : fields)
+    for (const auto& [name, field] : organFields(rig, pose))
         report.organs.push_back(OrganConvergence{name, {}, {}, {}, {}, 0, 0, 0});
     for (double h : voxels) {
         FrameOptions options;
         options.voxelSizeMm = h;
         const FrameResult frame = sampleFrame(rig, pose, options);
+        // The functions as the sampler saw them (same primitive margins).
+        const auto fields = organFields(rig, pose, frameMarginMm(options));
+        if (fields.size() != report.organs.size())
+            throw Error("converge: the rig's organ list changed between resolutions");
         for (size_t k = 0; k < fields.size(); ++k) {
             const std::string& name = fields[k].first;
             openvdb::FloatGrid::ConstPtr grid;
@@ -283,9 +286,9 @@ std::string convergenceMarkdown(const ConvergenceReport& report) {
     for (const OrganConvergence& c : report.organs) {
         md << "\n## " << c.organ << "\n\n";
         md << "| voxel mm | mean mm | RMS mm | p95 mm | max mm | order mean / RMS / max | "
-              "active voxels | grid MB | peak RSS MB | triangles | area mm^2 | volume mm^3 | "
-              "sample s | mesh s | error s |\n";
-        md << "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+              "max at (x, y, z) mm | active voxels | grid MB | peak RSS MB | triangles | area mm^2 "
+              "| volume mm^3 | sample s | mesh s | error s |\n";
+        md << "|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
         for (size_t i = 0; i < c.resolutions.size(); ++i) {
             const ResolutionResult& r = c.resolutions[i];
             const std::string order = i == 0 ? std::string("-")
@@ -294,11 +297,13 @@ std::string convergenceMarkdown(const ConvergenceReport& report) {
                                                    fixed(c.orderMax[i - 1], 2);
             md << "| " << significant(r.voxelSizeMm) << " | " << significant(r.error.meanMm)
                << " | " << significant(r.error.rmsMm) << " | " << significant(r.error.p95Mm)
-               << " | " << significant(r.error.maxMm) << " | " << order << " | " << r.activeVoxels
-               << " | " << fixed(r.gridBytes / 1e6, 1) << " | " << fixed(r.peakRssBytes / 1e6, 0)
-               << " | " << r.triangles << " | " << fixed(r.areaMm2, 1) << " | "
-               << fixed(r.volumeMm3, 1) << " | " << fixed(r.sampleSeconds, 2) << " | "
-               << fixed(r.meshSeconds, 2) << " | " << fixed(r.errorSeconds, 2) << " |\n";
+               << " | " << significant(r.error.maxMm) << " | " << order << " | ("
+               << fixed(r.error.maxAt.x(), 1) << ", " << fixed(r.error.maxAt.y(), 1) << ", "
+               << fixed(r.error.maxAt.z(), 1) << ") | " << r.activeVoxels << " | "
+               << fixed(r.gridBytes / 1e6, 1) << " | " << fixed(r.peakRssBytes / 1e6, 0) << " | "
+               << r.triangles << " | " << fixed(r.areaMm2, 1) << " | " << fixed(r.volumeMm3, 1)
+               << " | " << fixed(r.sampleSeconds, 2) << " | " << fixed(r.meshSeconds, 2) << " | "
+               << fixed(r.errorSeconds, 2) << " |\n";
         }
         md << "\nFitted order (least squares over all rows): mean " << fixed(c.fittedOrderMean, 2)
            << ", RMS " << fixed(c.fittedOrderRms, 2) << ", max " << fixed(c.fittedOrderMax, 2)

@@ -85,7 +85,8 @@ OrganConvergence convergeField(const OrganField& field, const std::vector<double
                                const NarrowBandOptions& options = {});
 
 /// @brief Every organ of the rig in the pose (pipeline/OrganFields), sampled with sampleFrame at
-/// every voxel size (coarse to fine; one frame in memory at a time). progress, when set, gets one
+/// every voxel size (coarse to fine; one frame in memory at a time), each measured against the
+/// functions with the sampler's primitive margins (frameMarginMm). progress, when set, gets one
 /// line per organ and resolution.
 ConvergenceReport convergeRig(const Rig& rig, const Pose& pose, const std::vector<double>& voxelsMm,
                               const std::function<void(const std::string&)>& progress = {});

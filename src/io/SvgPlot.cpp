@@ -137,6 +137,46 @@ void panelSvg(std::ostringstream& svg, const PlotPanel& panel, double x0, double
     svg << "<text transform=\"translate(" << coord(x0 + 16) << "," << coord((top + bottom) / 2)
         << ") rotate(-90)\" text-anchor=\"middle\" font-size=\"12\">" << escape(panel.yLabel)
         << "</text>\n";
+    // Legend in the inner corner that covers the fewest data points.
+    size_t drawn = 0, longest = 0;
+    std::vector<std::pair<double, double>> dataPoints;
+    for (const PlotSeries& s : panel.series) {
+        bool any = false;
+        for (size_t i = 0; i < s.x.size(); ++i)
+            if (s.x[i] > 0 && s.y[i] > 0 && std::isfinite(s.x[i]) && std::isfinite(s.y[i])) {
+                const double px = X(s.x[i]), py = Y(s.y[i]);
+                if (any) { // points along the segment from the previous one, so lines count too
+                    const auto [qx, qy] = dataPoints.back();
+                    for (int k = 1; k < 8; ++k)
+                        dataPoints.emplace_back(qx + (px - qx) * k / 8.0, qy + (py - qy) * k / 8.0);
+                }
+                dataPoints.emplace_back(px, py);
+                any = true;
+            }
+        if (any) {
+            ++drawn;
+            longest = std::max(longest, s.label.size());
+        }
+    }
+    const double legendW = 45 + 6.2 * double(longest), legendH = 15.0 * double(drawn) + 6;
+    double legendX = left, legendY = top;
+    size_t bestCovered = SIZE_MAX;
+    for (int corner = 0; corner < 4; ++corner) {
+        const double lx = (corner & 1) ? right - legendW : left;
+        const double ly = (corner & 2) ? bottom - legendH : top;
+        size_t covered = 0;
+        for (const auto& [px, py] : dataPoints)
+            covered +=
+                px >= lx - 6 && px <= lx + legendW + 6 && py >= ly - 6 && py <= ly + legendH + 6;
+        if (covered < bestCovered) {
+            bestCovered = covered;
+            legendX = lx;
+            legendY = ly;
+        }
+    }
+    svg << "<rect x=\"" << coord(legendX + 2) << "\" y=\"" << coord(legendY + 2) << "\" width=\""
+        << coord(legendW - 4) << "\" height=\"" << coord(legendH - 4)
+        << "\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#ccc\"/>\n";
     // Series.
     int legendRow = 0;
     for (const PlotSeries& s : panel.series) {
@@ -153,13 +193,13 @@ void panelSvg(std::ostringstream& svg, const PlotPanel& panel, double x0, double
                 if (s.x[i] > 0 && s.y[i] > 0 && std::isfinite(s.x[i]) && std::isfinite(s.y[i]))
                     svg << "<circle cx=\"" << coord(X(s.x[i])) << "\" cy=\"" << coord(Y(s.y[i]))
                         << "\" r=\"3\" fill=\"" << escape(s.color) << "\"/>\n";
-        const double ly = top + 14 + 15 * legendRow++;
-        svg << "<line x1=\"" << coord(left + 8) << "\" y1=\"" << coord(ly - 4) << "\" x2=\""
-            << coord(left + 30) << "\" y2=\"" << coord(ly - 4) << "\" stroke=\"" << escape(s.color)
-            << "\" stroke-width=\"2\""
+        const double ly = legendY + 16 + 15 * legendRow++;
+        svg << "<line x1=\"" << coord(legendX + 8) << "\" y1=\"" << coord(ly - 4) << "\" x2=\""
+            << coord(legendX + 30) << "\" y2=\"" << coord(ly - 4) << "\" stroke=\""
+            << escape(s.color) << "\" stroke-width=\"2\""
             << (s.dash.empty() ? "" : " stroke-dasharray=\"" + escape(s.dash) + "\"") << "/>\n";
-        svg << "<text x=\"" << coord(left + 35) << "\" y=\"" << coord(ly) << "\" font-size=\"11\">"
-            << escape(s.label) << "</text>\n";
+        svg << "<text x=\"" << coord(legendX + 35) << "\" y=\"" << coord(ly)
+            << "\" font-size=\"11\">" << escape(s.label) << "</text>\n";
     }
 }
 

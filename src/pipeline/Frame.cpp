@@ -38,6 +38,11 @@ double estimateFrameBytes(const Rig& rig, const FrameOptions& options) {
     return voxels * 16.0 * 4.0;
 }
 
+double frameMarginMm(const FrameOptions& options) {
+    // Primitive boxes must cover the band so that every band voxel sees its primitive.
+    return std::max(4.0, (options.halfWidthVoxels + 1) * options.voxelSizeMm);
+}
+
 FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& options) {
     if (!(options.voxelSizeMm > 0) || !std::isfinite(options.voxelSizeMm))
         throw Error("--voxel must be a positive number of mm, got " +
@@ -59,9 +64,7 @@ FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& op
     NarrowBandOptions nb;
     nb.voxelSizeMm = options.voxelSizeMm;
     nb.halfWidthVoxels = options.halfWidthVoxels;
-    // Primitive boxes must cover the band so that every band voxel sees its primitive.
-    const double marginMm = std::max(4.0, (nb.halfWidthVoxels + 1) * nb.voxelSizeMm);
-    for (const auto& [name, field] : organFields(rig, pose, marginMm)) {
+    for (const auto& [name, field] : organFields(rig, pose, frameMarginMm(options))) {
         const auto t0 = std::chrono::steady_clock::now();
         OrganSampling sampling{name, {}, 0};
         frame.grids.push_back(

@@ -36,6 +36,10 @@ struct FrameResult {
 /// bones' bounds (surface area x band thickness x bytes per voxel).
 double estimateFrameBytes(const Rig& rig, const FrameOptions& options);
 
+/// @brief The margin (mm) by which sampleFrame dilates the organs' primitive bounds
+/// (organFields' marginMm): max(4, (half width + 1) x voxel size), so that the band is covered.
+double frameMarginMm(const FrameOptions& options);
+
 /// @brief Samples every organ of the rig in the pose. Refuses (handvdb::Error, before allocating)
 /// voxel sizes whose estimate exceeds the machine's available memory.
 FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& options);

@@ -291,10 +291,12 @@ void addCompareCommand(CLI::App& app) {
                     "grid to compare (default: every level-set name both files have)");
     cmd->add_option("--grid-b", args->gridB, "grid of B when its name differs from --grid");
     cmd->add_flag("--json", args->json, "print the results as JSON instead of a table");
-    cmd->add_option("--out-dir", args->outDir,
-                    "write comparison.json, comparison.md, GRID_a_to_b.ply / GRID_b_to_a.ply "
-                    "(vertex colours = signed distance to the other surface) and "
-                    "GRID_a_to_b_VIEW.png / GRID_b_to_a_VIEW.png here");
+    cmd->add_option(
+        "--out-dir", args->outDir,
+        "write comparison.json, comparison.md, GRID_a_to_b.ply / GRID_b_to_a.ply "
+        "(vertex colours = signed distance to the other surface) and "
+        "GRID_a_to_b_VIEW.png / GRID_b_to_a_VIEW.png / GRID_largestN.png (close-ups of the "
+        "3 largest differences) here");
     cmd->add_option("--views", args->views, "views of the heat-map images (comma-separated)")
         ->capture_default_str();
     cmd->add_option("--scale", args->scale,

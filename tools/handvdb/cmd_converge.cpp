@@ -63,13 +63,15 @@ void runConverge(const ConvergeArgs& a) {
     writeTextFileAtomically(md, convergenceMarkdown(report));
     writeTextFileAtomically(svg, convergencePlotSvg(report));
 
-    std::printf("%-8s %8s %10s %10s %10s %10s %7s %12s %9s %9s\n", "organ", "voxel mm", "mean mm",
-                "RMS mm", "p95 mm", "max mm", "order", "voxels", "grid MB", "seconds");
+    std::printf("%-8s %8s %10s %10s %10s %10s %9s %12s %9s %9s\n", "organ", "voxel mm", "mean mm",
+                "RMS mm", "p95 mm", "max mm", "order RMS", "voxels", "grid MB", "seconds");
     for (const OrganConvergence& c : report.organs)
         for (size_t i = 0; i < c.resolutions.size(); ++i) {
             const ResolutionResult& r = c.resolutions[i];
-            const double order = i == 0 ? NAN : c.orderRms[i - 1];
-            std::printf("%-8s %8g %10.4g %10.4g %10.4g %10.4g %7.2f %12zu %9.1f %9.2f\n",
+            char order[32] = "-";
+            if (i > 0 && std::isfinite(c.orderRms[i - 1]))
+                std::snprintf(order, sizeof(order), "%.2f", c.orderRms[i - 1]);
+            std::printf("%-8s %8g %10.4g %10.4g %10.4g %10.4g %9s %12zu %9.1f %9.2f\n",
                         c.organ.c_str(), r.voxelSizeMm, r.error.meanMm, r.error.rmsMm,
                         r.error.p95Mm, r.error.maxMm, order, r.activeVoxels, r.gridBytes / 1e6,
                         r.sampleSeconds + r.meshSeconds + r.errorSeconds);
