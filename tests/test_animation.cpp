@@ -405,6 +405,14 @@ TEST(AnimateCli, FramesSubsetWritesExactlyThoseFilesWithMeshesAndRenders) {
     EXPECT_EQ(filesIn(dir + "/full"), std::set<std::string>{"hand_0002.vdb"});
     EXPECT_LT(fs::file_size(dir + "/seq/hand_0002.vdb"),
               fs::file_size(dir + "/full/hand_0002.vdb"));
+    // A split run writes the same bytes as the whole sequence.
+    ASSERT_EQ(runCli("animate --rig " + rigFile() + " --animation " + anim +
+                         " --voxel 2 --out-dir " + dir + "/all",
+                     dir),
+              0)
+        << slurp(dir + "/err.txt");
+    EXPECT_EQ(filesIn(dir + "/all").size(), 4u);
+    EXPECT_TRUE(slurp(dir + "/all/hand_0002.vdb") == slurp(dir + "/full/hand_0002.vdb"));
 }
 
 TEST(AnimateCli, StrictRejectsOutOfRangeAnglesAndClampingWarnsOnce) {
