@@ -20,7 +20,9 @@ TriangleMesh tetrahedron(const Vec3& o) {
     return m;
 }
 
-void writeText(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+void writeText(const std::string& path, const std::string& text) {
+    std::ofstream(path) << text;
+}
 
 int run(const std::string& args) {
     return std::system((test::cliPath() + " " + args + " >/dev/null 2>&1").c_str());
@@ -42,7 +44,8 @@ TEST(SkeletonIo, ObjWithoutNormalsGetsOutwardAreaWeightedNormals) {
         ASSERT_EQ(b.mesh.vertices.size(), 4u);
         ASSERT_EQ(b.mesh.normals.size(), 4u);
         const Vec3 c = b.mesh.bounds().center();
-        for (size_t i = 0; i < 4; ++i) EXPECT_GT(b.mesh.normals[i].dot(b.mesh.vertices[i] - c), 0);
+        for (size_t i = 0; i < 4; ++i)
+            EXPECT_GT(b.mesh.normals[i].dot(b.mesh.vertices[i] - c), 0);
     }
 }
 
@@ -88,7 +91,7 @@ TEST(SkeletonIo, MalformedObjGivesFileAndLine) {
 TEST(SkeletonIo, StlFolderBinaryAndAscii) {
     const std::string dir = test::scratchDir("stl");
     const TriangleMesh t = tetrahedron(Vec3(1, 2, 3));
-    {   // ASCII
+    { // ASCII
         std::ofstream out(dir + "/alpha.stl");
         out << "solid alpha\n";
         for (const auto& tri : t.triangles) {
@@ -100,7 +103,7 @@ TEST(SkeletonIo, StlFolderBinaryAndAscii) {
         }
         out << "endsolid alpha\n";
     }
-    {   // binary
+    { // binary
         std::ofstream out(dir + "/beta.STL", std::ios::binary);
         char header[80] = {0};
         std::strcpy(header, "solid but actually binary");
@@ -110,7 +113,8 @@ TEST(SkeletonIo, StlFolderBinaryAndAscii) {
         for (const auto& tri : t.triangles) {
             float rec[12] = {0};
             for (int c = 0; c < 3; ++c)
-                for (int a = 0; a < 3; ++a) rec[3 + 3 * c + a] = float(t.vertices[tri[c]][a] + 10);
+                for (int a = 0; a < 3; ++a)
+                    rec[3 + 3 * c + a] = float(t.vertices[tri[c]][a] + 10);
             out.write(reinterpret_cast<const char*>(rec), 48);
             const uint16_t attr = 0;
             out.write(reinterpret_cast<const char*>(&attr), 2);
@@ -135,24 +139,30 @@ TEST(Cli, PrepareSampleInfoOnTheBuiltInHand) {
     const std::string dir = test::scratchDir("cli_bones");
     ASSERT_EQ(run("prepare --out " + dir + "/rig.json"), 0);
     writeText(dir + "/pose.json", R"({"2proxph": {"flex": 45}, "wrist": {"abd": 10}})");
-    ASSERT_EQ(run("sample --rig " + dir + "/rig.json --pose " + dir + "/pose.json --voxel 1.5 --out " +
-                  dir + "/bones.vdb"),
+    ASSERT_EQ(run("sample --rig " + dir + "/rig.json --pose " + dir +
+                  "/pose.json --voxel 1.5 --out " + dir + "/bones.vdb"),
               0);
     ASSERT_EQ(run("info " + dir + "/bones.vdb"), 0);
     VdbMetadata meta;
     const auto grids = readVdbFile(dir + "/bones.vdb", &meta);
-    ASSERT_EQ(grids.size(), 1u);
-    EXPECT_EQ(grids[0]->getName(), "bone");
+    // The built-in hand comes with the built-in anatomy: bone, tendon, muscle, each valid.
+    ASSERT_EQ(grids.size(), 3u);
+    std::vector<std::string> names;
+    for (const auto& g : grids) {
+        names.push_back(g->getName());
+        EXPECT_EQ(levelSetProblems(*openvdb::gridPtrCast<openvdb::FloatGrid>(g), 8), "")
+            << g->getName();
+    }
+    std::sort(names.begin(), names.end());
+    EXPECT_EQ(names, (std::vector<std::string>{"bone", "muscle", "tendon"}));
     EXPECT_EQ(meta.strings["units"], "mm");
     EXPECT_EQ(meta.strings["creator"].rfind("handvdb", 0), 0u);
     EXPECT_NE(meta.strings["pose"].find("2proxph"), std::string::npos);
     EXPECT_DOUBLE_EQ(meta.numbers["voxel_size_mm"], 1.5);
-    auto bone = openvdb::gridPtrCast<openvdb::FloatGrid>(grids[0]);
-    EXPECT_EQ(levelSetProblems(*bone, 8), "");
     // Bad input: one line, non-zero exit, no output file.
     writeText(dir + "/badpose.json", R"({"6proxph": {"flex": 45}})");
-    EXPECT_NE(run("sample --rig " + dir + "/rig.json --pose " + dir + "/badpose.json --voxel 1 --out " +
-                  dir + "/bad.vdb"),
+    EXPECT_NE(run("sample --rig " + dir + "/rig.json --pose " + dir +
+                  "/badpose.json --voxel 1 --out " + dir + "/bad.vdb"),
               0);
     EXPECT_NE(run("sample --rig " + dir + "/rig.json --voxel -1 --out " + dir + "/bad.vdb"), 0);
     EXPECT_NE(run("sample --rig " + dir + "/missing.json --voxel 1 --out " + dir + "/bad.vdb"), 0);

@@ -1,5 +1,7 @@
 #include "field/Field.h"
 
+#include <cmath>
+
 namespace handvdb {
 
 Vec3 FieldPrimitive::gradient(const Vec3& p) const {
@@ -13,30 +15,139 @@ Vec3 FieldPrimitive::gradient(const Vec3& p) const {
     return g;
 }
 
-OrganField::OrganField(std::string name, std::vector<FieldPrimitivePtr> primitives)
-    : name_(std::move(name)), primitives_(std::move(primitives)) {
-    for (const auto& prim : primitives_) bounds_.expand(prim->bounds());
+OrganField::OrganField(std::string name, std::vector<FieldPrimitivePtr> primitives,
+                       double blendRadiusMm, std::vector<uint32_t> groups)
+    : name_(std::move(name)), primitives_(std::move(primitives)),
+      blendRadiusMm_(std::max(0.0, blendRadiusMm)), groups_(std::move(groups)) {
+    if (groups_.size() != primitives_.size()) {
+        groups_.resize(primitives_.size());
+        for (uint32_t i = 0; i < groups_.size(); ++i)
+            groups_[i] = i;
+    }
+    for (const auto& prim : primitives_)
+        bounds_.expand(prim->bounds());
+    buildIndex();
+}
+
+void OrganField::buildIndex() {
+    if (primitives_.empty() || bounds_.empty()) return;
+    // Cells about the size of a typical primitive box: each point then tests a handful.
+    std::vector<double> sizes;
+    for (const auto& prim : primitives_)
+        sizes.push_back(prim->bounds().extent().maxCoeff());
+    std::nth_element(sizes.begin(), sizes.begin() + sizes.size() / 2, sizes.end());
+    cellMm_ = std::max(sizes[sizes.size() / 2], 1.0);
+    const Vec3 extent = bounds_.extent();
+    auto cellsFor = [&](double cell) {
+        double n = 1;
+        for (int a = 0; a < 3; ++a)
+            n *= std::floor(extent[a] / cell) + 1;
+        return n;
+    };
+    while (cellsFor(cellMm_) > 4.0e6)
+        cellMm_ *= 1.5; // bounded memory for huge, sparse organs
+    indexLo_ = bounds_.lo;
+    for (int a = 0; a < 3; ++a)
+        dims_[a] = int(std::floor(extent[a] / cellMm_)) + 1;
+    const size_t cells = size_t(dims_[0]) * dims_[1] * dims_[2];
+    auto cellRange = [&](const Aabb& b, int lo[3], int hi[3]) {
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::clamp(int(std::floor((b.lo[a] - indexLo_[a]) / cellMm_)), 0, dims_[a] - 1);
+            hi[a] = std::clamp(int(std::floor((b.hi[a] - indexLo_[a]) / cellMm_)), 0, dims_[a] - 1);
+        }
+    };
+    // Two passes (count, fill) into one flat array: primitives stay in their original order per
+    // cell, so results never depend on how the index was built.
+    cellStart_.assign(cells + 1, 0);
+    for (int pass = 0; pass < 2; ++pass) {
+        std::vector<uint32_t> fill;
+        if (pass == 1) {
+            for (size_t c = 0; c < cells; ++c)
+                cellStart_[c + 1] += cellStart_[c];
+            cellPrimitives_.resize(cellStart_[cells]);
+            fill.assign(cellStart_.begin(), cellStart_.end() - 1);
+        }
+        for (uint32_t i = 0; i < primitives_.size(); ++i) {
+            int lo[3], hi[3];
+            cellRange(primitives_[i]->bounds(), lo, hi);
+            for (int z = lo[2]; z <= hi[2]; ++z)
+                for (int y = lo[1]; y <= hi[1]; ++y)
+                    for (int x = lo[0]; x <= hi[0]; ++x) {
+                        const size_t c = (size_t(z) * dims_[1] + y) * dims_[0] + x;
+                        if (pass == 0)
+                            ++cellStart_[c + 1];
+                        else
+                            cellPrimitives_[fill[c]++] = i;
+                    }
+        }
+    }
+}
+
+template <class Visit> void OrganField::forEachCandidate(const Vec3& p, Visit visit) const {
+    if (cellStart_.empty()) return;
+    int cell[3];
+    for (int a = 0; a < 3; ++a) {
+        const double u = std::floor((p[a] - indexLo_[a]) / cellMm_);
+        if (!(u >= 0 && u < dims_[a])) return; // outside every primitive's box (or NaN)
+        cell[a] = int(u);
+    }
+    const size_t c = (size_t(cell[2]) * dims_[1] + cell[1]) * dims_[0] + cell[0];
+    for (uint32_t k = cellStart_[c]; k < cellStart_[c + 1]; ++k) {
+        const uint32_t i = cellPrimitives_[k];
+        const FieldPrimitive& prim = *primitives_[i];
+        if (prim.bounds().contains(p)) visit(prim, groups_[i]);
+    }
+}
+
+namespace {
+
+// Polynomial smooth minimum (quadratic) of a <= b with radius k, and the weight of b's gradient.
+double smoothMin(double a, double b, double k, double* weightB) {
+    const double h = std::max(k - (b - a), 0.0) / k;
+    if (weightB) *weightB = 0.5 * h;
+    return a - 0.25 * k * h * h;
+}
+
+} // namespace
+
+OrganField::Nearest OrganField::nearest(const Vec3& p) const {
+    Nearest n;
+    uint32_t bestGroup = 0;
+    forEachCandidate(p, [&](const FieldPrimitive& prim, uint32_t group) {
+        const double v = prim.value(p);
+        if (v < n.best) {
+            if (!n.bestPrim || group != bestGroup) {
+                n.second = n.best;
+                n.secondPrim = n.bestPrim;
+            }
+            n.best = v;
+            n.bestPrim = &prim;
+            bestGroup = group;
+        } else if (v < n.second && group != bestGroup) {
+            n.second = v;
+            n.secondPrim = &prim;
+        }
+    });
+    return n;
 }
 
 double OrganField::value(const Vec3& p) const {
-    double best = kFarOutside;
-    for (const auto& prim : primitives_)
-        if (prim->bounds().contains(p)) best = std::min(best, prim->value(p));
-    return best;
+    const Nearest n = nearest(p);
+    if (blendRadiusMm_ > 0 && n.secondPrim)
+        return smoothMin(n.best, n.second, blendRadiusMm_, nullptr);
+    return n.best;
 }
 
 Vec3 OrganField::gradient(const Vec3& p) const {
-    double best = kFarOutside;
-    const FieldPrimitive* arg = nullptr;
-    for (const auto& prim : primitives_) {
-        if (!prim->bounds().contains(p)) continue;
-        const double v = prim->value(p);
-        if (v < best) {
-            best = v;
-            arg = prim.get();
-        }
+    const Nearest n = nearest(p);
+    if (!n.bestPrim) return Vec3::Zero();
+    const Vec3 g = n.bestPrim->gradient(p);
+    if (blendRadiusMm_ > 0 && n.secondPrim) {
+        double w = 0;
+        smoothMin(n.best, n.second, blendRadiusMm_, &w);
+        if (w > 0) return (1.0 - w) * g + w * n.secondPrim->gradient(p);
     }
-    return arg ? arg->gradient(p) : Vec3(Vec3::Zero());
+    return g;
 }
 
 } // namespace handvdb

@@ -9,6 +9,7 @@
 
 #include "core/Types.h"
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -34,7 +35,13 @@ using FieldPrimitivePtr = std::shared_ptr<const FieldPrimitive>;
 class OrganField {
   public:
     OrganField() = default;
-    OrganField(std::string name, std::vector<FieldPrimitivePtr> primitives);
+    /// blendRadiusMm > 0 joins the two nearest groups of primitives with a polynomial smooth
+    /// minimum of that radius (it fills gaps narrower than about the radius and rounds the creases
+    /// where they meet; the surface moves out by at most blendRadiusMm / 4, only there). Within a
+    /// group the union is a plain minimum: groups[i] is primitive i's group (the pieces of one
+    /// curve form one group); empty groups: every primitive is a group of its own.
+    OrganField(std::string name, std::vector<FieldPrimitivePtr> primitives,
+               double blendRadiusMm = 0.0, std::vector<uint32_t> groups = {});
 
     const std::string& name() const { return name_; }
     const std::vector<FieldPrimitivePtr>& primitives() const { return primitives_; }
@@ -47,10 +54,14 @@ class OrganField {
     const std::vector<Vec3>& surfacePoints() const { return surfacePoints_; }
     void setSurfacePoints(std::vector<Vec3> points) { surfacePoints_ = std::move(points); }
 
-    /// Minimum over the primitives whose bounds contain p; kFarOutside when none does.
+    /// Minimum (or smooth minimum) over the primitives whose bounds contain p; kFarOutside when
+    /// none does. A uniform grid of cells over the bounds lists the primitives each cell
+    /// overlaps, so a point only tests the primitives near it.
     double value(const Vec3& pWorld) const;
-    /// Gradient of the primitive that attains the minimum (zero vector when none contains p).
+    /// Gradient of value(): of the primitive that attains the minimum, blended with the second
+    /// nearest inside the smooth-minimum zone (zero vector when no primitive contains p).
     Vec3 gradient(const Vec3& pWorld) const;
+    double blendRadiusMm() const { return blendRadiusMm_; }
 
     /// Returned by value() where no primitive reaches: "far outside".
     static constexpr double kFarOutside = 1.0e6;
@@ -60,6 +71,23 @@ class OrganField {
     std::vector<FieldPrimitivePtr> primitives_;
     std::vector<Vec3> surfacePoints_;
     Aabb bounds_;
+    double blendRadiusMm_ = 0.0;
+    std::vector<uint32_t> groups_;
+
+    // Spatial index: cells of cellMm_ from indexLo_, cellStart_[c]..cellStart_[c+1] into
+    // cellPrimitives_.
+    void buildIndex();
+    template <class Visit> void forEachCandidate(const Vec3& p, Visit visit) const;
+    // The smallest value and the smallest of the other groups, with their primitives.
+    struct Nearest {
+        double best = kFarOutside, second = kFarOutside;
+        const FieldPrimitive *bestPrim = nullptr, *secondPrim = nullptr;
+    };
+    Nearest nearest(const Vec3& p) const;
+    Vec3 indexLo_ = Vec3::Zero();
+    double cellMm_ = 1.0;
+    int dims_[3] = {0, 0, 0};
+    std::vector<uint32_t> cellStart_, cellPrimitives_;
 };
 
 } // namespace handvdb

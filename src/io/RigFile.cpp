@@ -1,5 +1,6 @@
 #include "io/RigFile.h"
 
+#include "io/AnatomyFile.h"
 #include "io/AtomicFile.h"
 #include "io/JsonUtil.h"
 
@@ -11,7 +12,8 @@ namespace {
 
 BoneKind kindFromName(const JsonCursor& c) {
     const std::string s = c.string();
-    for (BoneKind k : {BoneKind::Forearm, BoneKind::Carpal, BoneKind::Metacarpal, BoneKind::Phalanx})
+    for (BoneKind k :
+         {BoneKind::Forearm, BoneKind::Carpal, BoneKind::Metacarpal, BoneKind::Phalanx})
         if (s == boneKindName(k)) return k;
     c.fail("unknown bone kind '" + s + "' (forearm, carpal, metacarpal, phalanx)");
 }
@@ -58,8 +60,10 @@ json rigToJson(const Rig& rig) {
                      {"p95_error_mm", b.fit.p95ErrorMm},
                      {"max_error_mm", b.fit.maxErrorMm}};
         json centres = json::array(), beta = json::array();
-        for (const Vec3& c : b.hrbf.normalisedCentres()) centres.push_back(toJson(c));
-        for (const Vec3& v : b.hrbf.beta()) beta.push_back(toJson(v));
+        for (const Vec3& c : b.hrbf.normalisedCentres())
+            centres.push_back(toJson(c));
+        for (const Vec3& v : b.hrbf.beta())
+            beta.push_back(toJson(v));
         jb["hrbf"] = {{"kernel", "cubic |x|^3, linear polynomial"},
                       {"shift_mm", toJson(b.hrbf.shift())},
                       {"scale_mm", b.hrbf.scale()},
@@ -71,6 +75,7 @@ json rigToJson(const Rig& rig) {
         bones.push_back(jb);
     }
     doc["bones"] = bones;
+    if (!rig.anatomy.empty()) doc["anatomy"] = boundAnatomyToJson(rig.anatomy, rig);
     return doc;
 }
 
@@ -120,10 +125,9 @@ Rig rigFromJson(const json& doc, const std::string& file) {
         b.fit.maxErrorMm = fit["max_error_mm"].number();
         const JsonCursor h = jb["hrbf"];
         try {
-            b.hrbf = Hrbf::fromCoefficients(h["centres"].vec3s(), h["alpha"].numbers(),
-                                            h["beta"].vec3s(), h["linear"].vec3(),
-                                            h["constant"].number(), h["shift_mm"].vec3(),
-                                            h["scale_mm"].number());
+            b.hrbf = Hrbf::fromCoefficients(
+                h["centres"].vec3s(), h["alpha"].numbers(), h["beta"].vec3s(), h["linear"].vec3(),
+                h["constant"].number(), h["shift_mm"].vec3(), h["scale_mm"].number());
         } catch (const Error& e) {
             if (std::string(e.what()).rfind(file, 0) == 0) throw;
             h.fail(e.what());
@@ -144,6 +148,8 @@ Rig rigFromJson(const json& doc, const std::string& file) {
         rig.bones[i].parent = p;
     }
     if (rig.root < 0) bones.fail("no root bone (parent null)");
+    if (top.has("anatomy"))
+        rig.anatomy = boundAnatomyFromJson(doc.at("anatomy"), rig, file + ": anatomy");
     // Parents must form a tree: walking up from any bone reaches the root.
     for (size_t i = 0; i < rig.bones.size(); ++i) {
         int a = int(i);
@@ -157,6 +163,8 @@ void writeRigFile(const Rig& rig, const std::string& path) {
     writeTextFileAtomically(path, rigToJson(rig).dump(1) + "\n");
 }
 
-Rig readRigFile(const std::string& path) { return rigFromJson(readJsonFile(path), path); }
+Rig readRigFile(const std::string& path) {
+    return rigFromJson(readJsonFile(path), path);
+}
 
 } // namespace handvdb

@@ -2,17 +2,38 @@
 
 #include "core/Error.h"
 #include "organs/BoneField.h"
+#include "organs/CurveField.h"
 
 #include <algorithm>
 
 namespace handvdb {
 
+namespace {
+// Where two tendons (or muscles) touch, a smooth minimum of this radius rounds the sub-voxel gap
+// between them, which a plain union leaves as a kink the Eikonal check rejects
+// (docs/anatomy-format.md).
+constexpr double kCurveBlendMm = 1.5;
+} // namespace
+
 std::vector<std::pair<std::string, OrganField>> organFields(const Rig& rig, const Pose& pose,
                                                             double marginMm) {
     std::vector<std::pair<std::string, OrganField>> organs;
     const std::vector<Rigid> world = worldFromBone(rig, pose);
-    organs.emplace_back("bone", boneField(rig, world, marginMm));
-    // tendon, muscle and skin go here as they are built.
+    const OrganField bones = boneField(rig, world, marginMm);
+    organs.emplace_back("bone", bones);
+    if (!rig.anatomy.empty()) {
+        // Tendons and muscles follow their bones and are pushed out of them.
+        const std::vector<PosedCurve> curves = poseAnatomy(rig.anatomy, world, &bones);
+        for (CurveKind kind : {CurveKind::Tendon, CurveKind::Muscle}) {
+            std::vector<PosedCurve> ofKind;
+            for (size_t i = 0; i < curves.size(); ++i)
+                if (rig.anatomy.curves[i].kind == kind) ofKind.push_back(curves[i]);
+            const std::string name = curveKindName(kind);
+            if (!ofKind.empty())
+                organs.emplace_back(name, curveOrgan(name, ofKind, marginMm, kCurveBlendMm));
+        }
+    }
+    // skin goes here.
     return organs;
 }
 
@@ -26,11 +47,13 @@ selectOrgans(const std::vector<std::pair<std::string, OrganField>>& organs,
                                [&](const auto& o) { return o.first == name; });
         if (it == organs.end()) {
             std::string available;
-            for (const auto& o : organs) available += (available.empty() ? "" : ", ") + o.first;
+            for (const auto& o : organs)
+                available += (available.empty() ? "" : ", ") + o.first;
             throw Error(command + ": unknown organ '" + name + "'; this rig has: " + available);
         }
         bool dup = false;
-        for (const auto& p : picked) dup = dup || p.first == name;
+        for (const auto& p : picked)
+            dup = dup || p.first == name;
         if (!dup) picked.push_back(*it);
     }
     return picked;

@@ -2,7 +2,7 @@
 /// @file OrganFields.h
 /// @brief Every organ function a rig has, for one pose: the one place where organs are listed, so
 /// that the renderer, the validator and (later) the sampler see the same set. World mm, negative
-/// inside. Today the rig has bones only; tendons, muscles and skin are added here.
+/// inside: bone, then tendon and muscle when the rig has an anatomy; skin is added here.
 
 #include "field/Field.h"
 #include "skeleton/Pose.h"

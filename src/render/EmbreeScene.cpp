@@ -18,7 +18,7 @@ namespace {
 struct MeshData {
     int organ = -1;
     const TriangleMesh* mesh = nullptr;
-    bool flipped = false;    ///< triangles are used as (0, 2, 1)
+    bool flipped = false;         ///< triangles are used as (0, 2, 1)
     std::vector<Vec3> ownNormals; ///< computed when the mesh has no normals
     const Vec3& normal(uint32_t v) const {
         return ownNormals.empty() ? mesh->normals[v] : ownNormals[v];
@@ -140,16 +140,19 @@ void fieldOccluded(const RTCOccludedFunctionNArguments* args) {
         Vec3 o, d;
         rayOf(rc, ray, args->N, i, o, d);
         // Any entering crossing occludes: inner surfaces of the union cannot be reached without
-        // first crossing its outer one, so the union test is skipped here.
-        if (firstFieldCrossing(prim, o, d, RTCRayN_tnear(ray, args->N, i), tFar, data->march))
+        // first crossing its outer one, so the union test is skipped here (blended organs march
+        // their smooth union instead, whose surface no single primitive has).
+        const OrganField* blended = data->field->blendRadiusMm() > 0 ? data->field : nullptr;
+        if (firstFieldCrossing(prim, o, d, RTCRayN_tnear(ray, args->N, i), tFar, data->march,
+                               blended))
             RTCRayN_tfar(ray, args->N, i) = -std::numeric_limits<float>::infinity();
     }
 }
 
 void deviceError(void* userPtr, RTCError code, const char* str) {
     auto* message = static_cast<std::string*>(userPtr);
-    if (message->empty()) message->assign("Embree error " + std::to_string(int(code)) + ": " +
-                                          (str ? str : ""));
+    if (message->empty())
+        message->assign("Embree error " + std::to_string(int(code)) + ": " + (str ? str : ""));
 }
 
 } // namespace
@@ -222,28 +225,32 @@ EmbreeScene::EmbreeScene(const RenderScene& scene, const FieldMarchOptions& marc
                 }
                 if (agree < 0.0) {
                     m.ownNormals.resize(src.normals.size());
-                    for (size_t v = 0; v < src.normals.size(); ++v) m.ownNormals[v] = -src.normals[v];
+                    for (size_t v = 0; v < src.normals.size(); ++v)
+                        m.ownNormals[v] = -src.normals[v];
                 }
             } else {
                 TriangleMesh oriented;
                 oriented.vertices = src.vertices;
                 oriented.triangles.resize(src.triangles.size());
-                for (size_t t = 0; t < src.triangles.size(); ++t) oriented.triangles[t] = m.triangle(t);
+                for (size_t t = 0; t < src.triangles.size(); ++t)
+                    oriented.triangles[t] = m.triangle(t);
                 m.ownNormals = areaWeightedNormals(oriented);
             }
             RTCGeometry geom = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_TRIANGLE);
-            auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
-                geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                src.vertices.size()));
-            auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-                geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-                src.triangles.size()));
+            auto* vb = static_cast<float*>(
+                rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                        3 * sizeof(float), src.vertices.size()));
+            auto* ib = static_cast<unsigned*>(
+                rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                        3 * sizeof(unsigned), src.triangles.size()));
             im.check("mesh buffers of '" + organ.name + "'");
             for (size_t v = 0; v < src.vertices.size(); ++v)
-                for (int a = 0; a < 3; ++a) vb[3 * v + a] = float(src.vertices[v][a]);
+                for (int a = 0; a < 3; ++a)
+                    vb[3 * v + a] = float(src.vertices[v][a]);
             for (size_t t = 0; t < src.triangles.size(); ++t) {
                 const auto tri = m.triangle(t);
-                for (int a = 0; a < 3; ++a) ib[3 * t + a] = tri[a];
+                for (int a = 0; a < 3; ++a)
+                    ib[3 * t + a] = tri[a];
             }
             rtcSetGeometryMask(geom, mask);
             rtcCommitGeometry(geom);
@@ -305,7 +312,8 @@ SurfaceHit EmbreeScene::intersect(const Vec3& origin, const Vec3& dir, double tN
         hit.organ = m.organ;
         hit.faceNormal = (b - a).cross(c - a).normalized();
         const double u = rh.hit.u, v = rh.hit.v;
-        const Vec3 n = (1.0 - u - v) * m.normal(tri[0]) + u * m.normal(tri[1]) + v * m.normal(tri[2]);
+        const Vec3 n =
+            (1.0 - u - v) * m.normal(tri[0]) + u * m.normal(tri[1]) + v * m.normal(tri[2]);
         hit.normal = n.norm() > 1e-12 ? n.normalized() : hit.faceNormal;
         hit.frontFacing = hit.faceNormal.dot(dir) < 0.0;
     } else {

@@ -70,16 +70,29 @@ std::optional<double> firstFieldCrossing(const FieldPrimitive& prim, const Vec3&
     double t = std::max(tMin, b0);
     const double tEnd = std::min(tMax, b1);
     if (!(t <= tEnd)) return std::nullopt;
-    const auto f = [&](double s) { return prim.value(origin + s * dir); };
+    // A blended organ's surface is the smooth union's, which no single primitive has. Near this
+    // primitive (within the blend radius k) march the union; farther away the primitive's own
+    // value less k/4 (the most the blend can add) keeps the steps long.
+    const bool blended = unionField && unionField->blendRadiusMm() > 0;
+    const double k = blended ? unionField->blendRadiusMm() : 0.0;
+    const auto f = [&](double s) {
+        const Vec3 x = origin + s * dir;
+        const double own = prim.value(x);
+        if (!blended) return own;
+        return own > k ? own - 0.25 * k : unionField->value(x);
+    };
     double ft = f(t);
     while (t < tEnd) {
-        const double step =
-            std::min(std::max(options.stepFraction * std::abs(ft), options.minStep), options.maxStep);
+        const double step = std::min(std::max(options.stepFraction * std::abs(ft), options.minStep),
+                                     options.maxStep);
         const double tn = std::min(t + step, tEnd);
         const double fn = f(tn);
         if (ft > 0.0 && fn <= 0.0) {
             const double root = refineRoot(f, t, ft, tn, fn, options.tolerance);
-            if (!unionField || unionField->value(origin + root * dir) >= -options.unionTolerance)
+            // Not inside another primitive (with blending: really on the union's surface, not at
+            // the edge of this primitive's zone).
+            if (!unionField || unionField->value(origin + root * dir) >=
+                                   -options.unionTolerance * (blended ? 10 : 1))
                 return root;
         }
         t = tn;

@@ -14,10 +14,10 @@
 namespace handvdb {
 
 struct FieldMarchOptions {
-    double minStep = 0.05;      ///< mm; a tendon of radius r is never skipped while r >> minStep
-    double maxStep = 2.0;       ///< mm
-    double stepFraction = 0.5;  ///< step = clamp(stepFraction * |value|, minStep, maxStep)
-    double tolerance = 1e-4;    ///< mm, width of the final bracket around the root
+    double minStep = 0.05;     ///< mm; a tendon of radius r is never skipped while r >> minStep
+    double maxStep = 2.0;      ///< mm
+    double stepFraction = 0.5; ///< step = clamp(stepFraction * |value|, minStep, maxStep)
+    double tolerance = 1e-4;   ///< mm, width of the final bracket around the root
     /// A root of one primitive counts only where the organ's union is not deeper than this inside
     /// another primitive (mm), so overlapping primitives show no inner surfaces.
     double unionTolerance = 1e-3;
@@ -31,7 +31,8 @@ bool clipRayToBox(const Aabb& box, const Vec3& origin, const Vec3& dir, double& 
 /// non-positive (entering the primitive), within options.tolerance; std::nullopt when there is
 /// none. dir must be unit length (steps are in mm). The search is limited to prim.bounds().
 /// When unionField is given, a crossing inside another primitive of that organ (union value
-/// below -options.unionTolerance) is not a surface and the march goes on.
+/// below -options.unionTolerance) is not a surface and the march goes on; if that organ blends
+/// its primitives (OrganField::blendRadiusMm > 0), the union itself is marched in prim's box.
 std::optional<double> firstFieldCrossing(const FieldPrimitive& prim, const Vec3& origin,
                                          const Vec3& dir, double tMin, double tMax,
                                          const FieldMarchOptions& options,

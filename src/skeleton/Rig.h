@@ -12,6 +12,7 @@
 
 #include "core/TriangleMesh.h"
 #include "field/Hrbf.h"
+#include "skeleton/Anatomy.h"
 
 #include <string>
 #include <vector>
@@ -23,10 +24,10 @@ const char* boneKindName(BoneKind kind);
 
 struct RigBone {
     std::string name;
-    int parent = -1;         ///< index into Rig::bones, -1 for the root
+    int parent = -1; ///< index into Rig::bones, -1 for the root
     BoneKind kind = BoneKind::Phalanx;
-    int digit = 0;           ///< 1 = thumb .. 5 = little finger; 0 for forearm and carpals
-    std::string joint;       ///< pose key of the joint that moves this bone; empty when rigid
+    int digit = 0;     ///< 1 = thumb .. 5 = little finger; 0 for forearm and carpals
+    std::string joint; ///< pose key of the joint that moves this bone; empty when rigid
     Vec3 rotationCenterMm = Vec3::Zero();            ///< world, rest pose: the estimate used
     Vec3 rotationCenterThreeVertexMm = Vec3::Zero(); ///< the paper's three-vertex estimate
     Vec3 rotationCenterSphereMm = Vec3::Zero();      ///< least-squares sphere fit of the joint
@@ -60,6 +61,7 @@ struct Rig {
     HandAxes hand;
     std::vector<RigBone> bones;
     int root = 0;
+    Anatomy anatomy; ///< tendons and muscles fixed to the bones (may be empty)
 
     /// Index of the bone with this name, -1 when absent.
     int find(const std::string& name) const;
@@ -78,8 +80,9 @@ struct RigOptions {
 /// @brief Builds the rig from bones (mm, any frame with one mesh per bone, outward normals).
 /// Parents come from the geometry: the wrist block is the short bones packed together, the
 /// forearm what lies beyond it away from the fingertips (bones touching just one other), digits
-/// chains of bones found by breadth-first search from the wrist over bone contacts. HRBFs are fitted in parallel. Throws handvdb::Error when the skeleton is not a
-/// hand this method understands (no forearm, a bone touching nothing, ...).
+/// chains of bones found by breadth-first search from the wrist over bone contacts. HRBFs are
+/// fitted in parallel. Throws handvdb::Error when the skeleton is not a hand this method
+/// understands (no forearm, a bone touching nothing, ...).
 Rig buildRig(const std::vector<NamedMesh>& bones, const RigOptions& options = {});
 
 } // namespace handvdb

@@ -1,9 +1,8 @@
 #include "Commands.h"
 
+#include "io/AnatomyFile.h"
 #include "io/RigFile.h"
-#include "io/SkeletonObj.h"
-#include "skeleton/DefaultHand.h"
-#include "skeleton/Rig.h"
+#include "pipeline/Prepare.h"
 
 #include <chrono>
 #include <cstdio>
@@ -12,22 +11,35 @@ namespace handvdb::cli {
 
 void addPrepareCommand(CLI::App& app) {
     struct Args {
-        std::string skeleton = "builtin", out;
+        PrepareOptions prepare;
+        std::string out, anatomyOut;
     };
     auto args = std::make_shared<Args>();
-    auto* cmd = app.add_subcommand(
-        "prepare", "Rig a skeleton: bone parents, rotation centres, frames and HRBF shapes -> rig.json");
-    cmd->add_option("--skeleton", args->skeleton,
-                    "skeleton mesh: OBJ with one group per bone, a folder of per-bone STL files, or "
-                    "'builtin' (the default) for the built-in hand");
+    auto* cmd = app.add_subcommand("prepare", "Rig a skeleton (bone parents, rotation centres, "
+                                              "frames, HRBF shapes) and fix its tendons and "
+                                              "muscles to the bones -> rig.json");
+    cmd->add_option(
+        "--skeleton", args->prepare.skeleton,
+        "skeleton mesh: OBJ with one group per bone, a folder of per-bone STL files, or "
+        "'builtin' (the default) for the built-in hand");
+    auto* anatomy =
+        cmd->add_option("--anatomy", args->prepare.anatomy,
+                        "tendons and muscles: an anatomy JSON file "
+                        "(docs/anatomy-format.md), 'builtin' (the default: ours, placed "
+                        "on the rig's bones) or 'none'");
+    cmd->add_option("--myohand-tendons", args->prepare.myohandTendons,
+                    "import MyoHand's tendons.json instead of --anatomy")
+        ->excludes(anatomy);
+    cmd->add_option(
+        "--anatomy-out", args->anatomyOut,
+        "also write the anatomy used as an anatomy JSON file (world rest pose), to edit");
     cmd->add_option("--out", args->out, "rig file to write (JSON)")->required();
     cmd->callback([args] {
         const auto t0 = std::chrono::steady_clock::now();
-        const auto bones = args->skeleton == "builtin" ? buildDefaultHandSkeleton()
-                                                       : readSkeleton(args->skeleton);
-        Rig rig = buildRig(bones);
-        rig.source = args->skeleton;
+        const PreparedRig prepared = prepareRig(args->prepare);
+        const Rig& rig = prepared.rig;
         writeRigFile(rig, args->out);
+        if (!args->anatomyOut.empty()) writeAnatomyFile(prepared.anatomy, args->anatomyOut);
         const double seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         std::printf("%-11s %-11s %-10s %5s %7s %7s %7s  %s\n", "bone", "parent", "kind", "digit",
@@ -39,8 +51,14 @@ void addPrepareCommand(CLI::App& app) {
                         b.fit.p95ErrorMm, b.rotationCenterMethod.c_str(), b.rotationCenterMm.x(),
                         b.rotationCenterMm.y(), b.rotationCenterMm.z());
         }
-        std::printf("%s hand, %zu bones rigged in %.2f s -> %s\n", rig.hand.handedness.c_str(),
-                    rig.bones.size(), seconds, args->out.c_str());
+        size_t tendons = 0, muscles = 0;
+        for (const AnatomyCurve& c : rig.anatomy.curves)
+            ++(c.kind == CurveKind::Tendon ? tendons : muscles);
+        std::printf(
+            "%s hand, %zu bones, %zu tendons, %zu muscles, %zu wraps rigged in %.2f s -> %s\n",
+            rig.hand.handedness.c_str(), rig.bones.size(), tendons, muscles,
+            rig.anatomy.wraps.size(), seconds, args->out.c_str());
+        if (!args->anatomyOut.empty()) std::printf("anatomy -> %s\n", args->anatomyOut.c_str());
     });
 }
 

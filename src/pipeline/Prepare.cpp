@@ -1,0 +1,33 @@
+#include "pipeline/Prepare.h"
+
+#include "io/AnatomyFile.h"
+#include "io/MyoHandTendons.h"
+#include "io/SkeletonObj.h"
+#include "organs/AnatomyBinding.h"
+#include "organs/DefaultAnatomy.h"
+#include "skeleton/DefaultHand.h"
+
+namespace handvdb {
+
+PreparedRig prepareRig(const PrepareOptions& options) {
+    PreparedRig out;
+    const auto bones =
+        options.skeleton == "builtin" ? buildDefaultHandSkeleton() : readSkeleton(options.skeleton);
+    out.rig = buildRig(bones, options.rig);
+    out.rig.source = options.skeleton;
+    std::string from = options.anatomy;
+    if (!options.myohandTendons.empty()) {
+        from = options.myohandTendons;
+        out.anatomy =
+            readMyoHandTendons(options.myohandTendons, out.rig.bones[size_t(out.rig.root)].name);
+    } else if (options.anatomy == "builtin") {
+        from = "built-in anatomy";
+        out.anatomy = buildDefaultAnatomy(out.rig);
+    } else if (options.anatomy != "none") {
+        out.anatomy = readAnatomyFile(options.anatomy);
+    }
+    if (!out.anatomy.curves.empty()) out.rig.anatomy = bindAnatomy(out.anatomy, out.rig, from);
+    return out;
+}
+
+} // namespace handvdb

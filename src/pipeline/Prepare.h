@@ -1,0 +1,33 @@
+#pragma once
+/// @file Prepare.h
+/// @brief The pre-processing step (paper section 2): a skeleton mesh and an anatomy in, a rig with
+/// its tendons and muscles out (what `handvdb prepare` writes to rig.json).
+
+#include "skeleton/Anatomy.h"
+#include "skeleton/Rig.h"
+
+#include <string>
+
+namespace handvdb {
+
+struct PrepareOptions {
+    /// OBJ with one group per bone, a folder of per-bone STL files, or "builtin".
+    std::string skeleton = "builtin";
+    /// "builtin" (our anatomy placed on the rig's bones), "none", or an anatomy JSON file
+    /// (docs/anatomy-format.md).
+    std::string anatomy = "builtin";
+    /// A MyoHand tendons.json to import instead of `anatomy` (empty: unused).
+    std::string myohandTendons;
+    RigOptions rig;
+};
+
+struct PreparedRig {
+    Rig rig;                    ///< with rig.anatomy bound
+    AnatomyDescription anatomy; ///< the anatomy as given (world rest pose)
+};
+
+/// @brief Reads the skeleton, rigs it, reads or builds the anatomy and binds it to the rig.
+/// Errors are handvdb::Error naming the file and what is wrong.
+PreparedRig prepareRig(const PrepareOptions& options);
+
+} // namespace handvdb

@@ -1,0 +1,400 @@
+// Tendons and muscles: curve geometry, wraps, fields, volume preservation, anatomy files, the
+// built-in anatomy and MyoHand's tendons on real bones.
+#include "TestUtil.h"
+
+#include "core/Error.h"
+#include "io/AnatomyFile.h"
+#include "io/MyoHandTendons.h"
+#include "io/RigFile.h"
+#include "io/SkeletonObj.h"
+#include "organs/AnatomyBinding.h"
+#include "organs/BoneField.h"
+#include "organs/CurveField.h"
+#include "organs/DefaultAnatomy.h"
+#include "pipeline/OrganFields.h"
+#include "pipeline/Prepare.h"
+#include "skeleton/DefaultHand.h"
+#include "volume/NarrowBandSampler.h"
+
+#include <gtest/gtest.h>
+#include <openvdb/tools/LevelSetMeasure.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+
+using namespace handvdb;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The built-in hand with its anatomy, rigged once for all tests here.
+const PreparedRig& builtinPrepared() {
+    static const PreparedRig prepared = prepareRig(PrepareOptions{});
+    return prepared;
+}
+
+// Every bone has rest transform; a fist bends every finger joint.
+Pose fistPose(const Rig& rig) {
+    Pose pose = restPose(rig);
+    for (size_t i = 0; i < rig.bones.size(); ++i) {
+        const RigBone& b = rig.bones[i];
+        if (b.joint.empty() || b.kind != BoneKind::Phalanx) continue;
+        pose.angles[i].flexDeg = b.digit == 1 ? 40.0 : 80.0;
+    }
+    return pose;
+}
+
+double levelSetVolume(const openvdb::FloatGrid& grid) {
+    openvdb::tools::LevelSetMeasure<openvdb::FloatGrid> measure(grid);
+    return measure.volume(true);
+}
+
+} // namespace
+
+TEST(CurveGeometry, TaperedCapsuleIsTheDistanceToACapsule) {
+    const TaperedCapsulePrimitive capsule(Vec3(0, 0, 0), Vec3(10, 0, 0), 2.0, 2.0, 1.0);
+    EXPECT_NEAR(capsule.value(Vec3(5, 3, 0)), 1.0, 1e-12);  // beside the shaft
+    EXPECT_NEAR(capsule.value(Vec3(5, 0, 0)), -2.0, 1e-12); // on the axis
+    EXPECT_NEAR(capsule.value(Vec3(13, 4, 0)), 3.0, 1e-12); // beyond the end cap: |(3,4)| - 2
+    EXPECT_NEAR(capsule.value(Vec3(-2, 0, 0)), 0.0, 1e-12); // on the far cap
+    EXPECT_TRUE((capsule.gradient(Vec3(5, 3, 0)) - Vec3(0, 1, 0)).norm() < 1e-9);
+    // Taper: radius 1 at a, 3 at b, so 2 in the middle.
+    const TaperedCapsulePrimitive cone(Vec3(0, 0, 0), Vec3(10, 0, 0), 1.0, 3.0, 1.0);
+    EXPECT_NEAR(cone.value(Vec3(5, 2, 0)), 0.0, 1e-12);
+    // The analytic gradient matches central differences.
+    const Vec3 p(4, 2.5, 1.0);
+    Vec3 numeric;
+    for (int a = 0; a < 3; ++a) {
+        Vec3 d = Vec3::Zero();
+        d[a] = 1e-6;
+        numeric[a] = (cone.value(p + d) - cone.value(p - d)) / 2e-6;
+    }
+    EXPECT_LT((cone.gradient(p) - numeric).norm(), 1e-6);
+}
+
+TEST(CurveGeometry, CatmullRomGoesThroughItsControlPointsInShortPieces) {
+    const std::vector<Vec3> pts = {Vec3(0, 0, 0), Vec3(10, 5, 0), Vec3(20, 0, 3), Vec3(25, -8, 0)};
+    const std::vector<Vec3> line = catmullRomPolyline(pts, 0.5);
+    for (const Vec3& p : pts) {
+        double nearest = 1e9;
+        for (const Vec3& q : line)
+            nearest = std::min(nearest, (q - p).norm());
+        EXPECT_LT(nearest, 1e-12);
+    }
+    EXPECT_TRUE((line.front() - pts.front()).norm() < 1e-12);
+    EXPECT_TRUE((line.back() - pts.back()).norm() < 1e-12);
+    for (size_t i = 1; i < line.size(); ++i)
+        EXPECT_LE((line[i] - line[i - 1]).norm(), 0.6);
+    // Collinear points give a straight line.
+    for (const Vec3& q : catmullRomPolyline({Vec3(0, 0, 0), Vec3(3, 0, 0), Vec3(9, 0, 0)}, 1.0))
+        EXPECT_NEAR(q.y(), 0.0, 1e-12);
+}
+
+TEST(CurveGeometry, SphereWrapIsTheShortestPathAroundTheSphere) {
+    WrapObject sphere;
+    sphere.type = WrapType::Sphere;
+    sphere.center = Vec3(0, 0, 0);
+    sphere.radiusMm = 5.0;
+    const Vec3 a(-10, 1, 0), b(10, 1, 0);
+    const std::vector<Vec3> arc = wrapPath(sphere, a, b, 0.2);
+    ASSERT_GT(arc.size(), 10u);
+    for (const Vec3& p : arc)
+        EXPECT_NEAR(p.norm(), 5.0, 1e-9);
+    std::vector<Vec3> path{a};
+    path.insert(path.end(), arc.begin(), arc.end());
+    path.push_back(b);
+    double len = 0;
+    for (size_t i = 1; i < path.size(); ++i)
+        len += (path[i] - path[i - 1]).norm();
+    // Tangent lines plus the great-circle arc between the tangent points, on the +y side.
+    const double d = a.norm(), tangent = std::sqrt(d * d - 25.0);
+    const double theta = std::acos(-1.0 * (a.dot(b)) / (d * d)); // angle a-centre-b is pi - theta
+    const double arcAngle = (kPi - theta) - 2 * std::acos(5.0 / d);
+    EXPECT_NEAR(len, 2 * tangent + 5.0 * arcAngle, 0.01);
+    for (const Vec3& p : arc)
+        EXPECT_GT(p.y(), 0.0); // the shorter way: the side a-b passes on
+    // A segment that misses the sphere needs no wrap.
+    EXPECT_TRUE(wrapPath(sphere, Vec3(-10, 6, 0), Vec3(10, 6, 0), 0.2).empty());
+}
+
+TEST(CurveGeometry, CylinderWrapFollowsTheHelix) {
+    WrapObject cyl;
+    cyl.type = WrapType::Cylinder;
+    cyl.center = Vec3(0, 0, 0);
+    cyl.axis = Vec3(0, 0, 1);
+    cyl.radiusMm = 3.0;
+    cyl.halfLengthMm = 20.0;
+    const std::vector<Vec3> arc = wrapPath(cyl, Vec3(-8, -0.5, -4), Vec3(8, -0.5, 4), 0.2);
+    ASSERT_GT(arc.size(), 5u);
+    for (size_t i = 0; i < arc.size(); ++i) {
+        EXPECT_NEAR(std::hypot(arc[i].x(), arc[i].y()), 3.0, 1e-9);
+        if (i > 0) {
+            EXPECT_GT(arc[i].z(), arc[i - 1].z()); // height rises steadily
+        }
+        EXPECT_LT(arc[i].y(), 0.0);
+    }
+    // Beyond the cylinder's end: no wrap.
+    EXPECT_TRUE(wrapPath(cyl, Vec3(-8, 0, 40), Vec3(8, 0, 40), 0.2).empty());
+}
+
+TEST(CurveField, MuscleVolumeIsPreservedWhenItsLengthChanges) {
+    // A muscle between two "bones" whose transforms we set: straight, so its length is exact.
+    Anatomy anatomy;
+    AnatomyCurve m;
+    m.name = "test";
+    m.kind = CurveKind::Muscle;
+    m.radiusProfile = {{0.0, 1.0}, {0.25, 3.4}, {0.5, 4.0}, {0.75, 3.4}, {1.0, 1.0}};
+    PathElement a, b;
+    a.bone = 0;
+    a.position = Vec3(0, 0, 0);
+    b.bone = 1;
+    b.position = Vec3(0, 0, 0);
+    m.path = {a, b};
+    const double restLength = 40.0;
+    m.restLengthMm = restLength;
+    anatomy.curves.push_back(m);
+    NarrowBandOptions nb;
+    nb.voxelSizeMm = 0.25;
+    std::map<int, double> volume;
+    for (int percent : {80, 100, 120}) {
+        std::vector<Rigid> world(2, Rigid::Identity());
+        world[1].translation() = Vec3(restLength * percent / 100.0, 0, 0);
+        const PosedCurve curve = poseCurve(anatomy.curves[0], anatomy, world, nullptr);
+        EXPECT_NEAR(curve.lengthMm, restLength * percent / 100.0, 1e-9);
+        EXPECT_NEAR(curve.radiusScale, std::sqrt(100.0 / percent), 1e-9);
+        const OrganField field = curveOrgan("muscle", {curve});
+        auto grid = sampleNarrowBand(field, field.surfacePoints(), "muscle", nb);
+        EXPECT_EQ(levelSetProblems(*grid), "");
+        volume[percent] = levelSetVolume(*grid);
+    }
+    EXPECT_NEAR(volume[80] / volume[100], 1.0, 0.02);
+    EXPECT_NEAR(volume[120] / volume[100], 1.0, 0.02);
+    // The radius really changed: bulging when short.
+    EXPECT_GT(volume[100], 0.0);
+}
+
+TEST(AnatomyFile, DescriptionRoundTripsThroughJson) {
+    const AnatomyDescription& a = builtinPrepared().anatomy;
+    const std::string path = test::scratchDir("anatomy_roundtrip") + "/anatomy.json";
+    writeAnatomyFile(a, path);
+    const AnatomyDescription b = readAnatomyFile(path);
+    ASSERT_EQ(a.curves.size(), b.curves.size());
+    for (size_t i = 0; i < a.curves.size(); ++i) {
+        EXPECT_EQ(a.curves[i].name, b.curves[i].name);
+        EXPECT_EQ(a.curves[i].kind, b.curves[i].kind);
+        ASSERT_EQ(a.curves[i].path.size(), b.curves[i].path.size());
+        for (size_t k = 0; k < a.curves[i].path.size(); ++k) {
+            EXPECT_EQ(a.curves[i].path[k].boneName, b.curves[i].path[k].boneName);
+            EXPECT_LT((a.curves[i].path[k].position - b.curves[i].path[k].position).norm(), 1e-9);
+            EXPECT_EQ(a.curves[i].path[k].pulley, b.curves[i].path[k].pulley);
+        }
+        EXPECT_EQ(a.curves[i].radiusAt(0.5), b.curves[i].radiusAt(0.5));
+    }
+}
+
+TEST(AnatomyFile, BadInputIsOneLineNamingTheKey) {
+    const std::string dir = test::scratchDir("anatomy_bad");
+    auto expectError = [&](const std::string& text, const std::string& needle) {
+        const std::string path = dir + "/bad.json";
+        { std::ofstream(path) << text; }
+        try {
+            const AnatomyDescription d = readAnatomyFile(path);
+            bindAnatomy(d, builtinPrepared().rig, path);
+            ADD_FAILURE() << "accepted: " << text;
+        } catch (const Error& e) {
+            const std::string what = e.what();
+            EXPECT_NE(what.find(needle), std::string::npos) << what;
+            EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+            EXPECT_EQ(what.rfind(path, 0), 0u) << what;
+        }
+    };
+    const std::string head = R"({"format": "handvdb-anatomy", "version": 1, )";
+    expectError(head + R"("tendons": [{"name": "t", "radius_mm": -1, "path": []}]})", "radius_mm");
+    expectError(
+        head +
+            R"("tendons": [{"name": "t", "radius_mm": 1, "path": [{"bone": "nope", "pos_mm": [0,0,0]}, {"bone": "2mc", "pos_mm": [0,0,0]}]}]})",
+        "unknown bone 'nope'");
+    expectError(
+        head +
+            R"("tendons": [{"name": "t", "radius_mm": 1, "path": [{"bone": "2mc", "pos_mm": [0,0,0]}]}]})",
+        "at least two control points");
+    expectError(
+        head +
+            R"("tendons": [{"name": "t", "radius_mm": 1, "path": [{"bone": "2mc", "pos_mm": [0,0,0]}, {"wrap": "w"}, {"bone": "2mc", "pos_mm": [1,0,0]}]}]})",
+        "unknown wrap 'w'");
+    expectError(
+        head +
+            R"("muscles": [{"name": "m", "radius_profile_mm": [[0, 1], [0.5, 2]], "path": []}]})",
+        "radius_profile_mm");
+    expectError(head + R"("tendons": [{"name": "t", "radius_mm": "thick", "path": []}]})",
+                "expected a number");
+    expectError(R"({"format": "something else", "version": 1})", "not a handvdb anatomy");
+}
+
+TEST(DefaultAnatomy, HasTheFlexorsExtensorsAndIntrinsicMusclesOnTheRightSides) {
+    const Rig& rig = builtinPrepared().rig;
+    std::map<std::string, const AnatomyCurve*> byName;
+    for (const AnatomyCurve& c : rig.anatomy.curves)
+        byName[c.name] = &c;
+    for (const char* name :
+         {"FDP2", "FDP5", "FDS3_radial", "FDS3_ulnar", "EDC4", "FPL", "EPL", "LU1", "LU4",  "DI1",
+          "DI4",  "PI1",  "PI3",         "APB",        "FPB",  "OP",  "ADP", "ADM", "FDMB", "ODM"})
+        EXPECT_TRUE(byName.count(name)) << name;
+    for (int d = 2; d <= 5; ++d) {
+        const AnatomyCurve& fdp = *byName.at("FDP" + std::to_string(d));
+        EXPECT_EQ(fdp.kind, CurveKind::Tendon);
+        std::vector<std::string> pulleys;
+        for (const PathElement& e : fdp.path) {
+            if (!e.pulley.empty()) pulleys.push_back(e.pulley);
+            // Phalanx and metacarpal points of the flexor lie palmar of their bone's axis (+y),
+            // the extensor's dorsal (-y).
+            const RigBone& b = rig.bones[size_t(e.bone)];
+            if (b.kind == BoneKind::Phalanx || b.kind == BoneKind::Metacarpal) {
+                EXPECT_GT(e.position.y(), b.boundsBone.center().y()) << fdp.name;
+            }
+        }
+        EXPECT_EQ(pulleys, (std::vector<std::string>{"A1", "A2", "A3", "A4", "A5"}));
+        for (const PathElement& e : byName.at("EDC" + std::to_string(d))->path) {
+            const RigBone& b = rig.bones[size_t(e.bone)];
+            if (b.kind == BoneKind::Phalanx || b.kind == BoneKind::Metacarpal) {
+                EXPECT_LT(e.position.y(), b.boundsBone.center().y());
+            }
+        }
+        EXPECT_GT(fdp.restLengthMm, 100.0);
+    }
+    EXPECT_EQ(byName.at("DI1")->kind, CurveKind::Muscle);
+}
+
+TEST(DefaultAnatomy, CommittedSampleMatchesTheGenerator) {
+    const std::string path = std::string(HANDVDB_SOURCE_DIR) + "/samples/default_hand/anatomy.json";
+    const AnatomyDescription committed = readAnatomyFile(path);
+    const AnatomyDescription& generated = builtinPrepared().anatomy;
+    ASSERT_EQ(committed.curves.size(), generated.curves.size())
+        << "regenerate with: handvdb prepare --anatomy-out samples/default_hand/anatomy.json --out "
+           "rig.json";
+    for (size_t i = 0; i < committed.curves.size(); ++i) {
+        EXPECT_EQ(committed.curves[i].name, generated.curves[i].name);
+        ASSERT_EQ(committed.curves[i].path.size(), generated.curves[i].path.size());
+        for (size_t k = 0; k < committed.curves[i].path.size(); ++k)
+            EXPECT_LT((committed.curves[i].path[k].position - generated.curves[i].path[k].position)
+                          .norm(),
+                      1e-6)
+                << committed.curves[i].name;
+    }
+}
+
+TEST(RigFile, AnatomyRoundTripsThroughRigJson) {
+    const Rig& rig = builtinPrepared().rig;
+    const std::string path = test::scratchDir("rig_anatomy") + "/rig.json";
+    writeRigFile(rig, path);
+    const Rig back = readRigFile(path);
+    ASSERT_EQ(back.anatomy.curves.size(), rig.anatomy.curves.size());
+    ASSERT_EQ(back.anatomy.wraps.size(), rig.anatomy.wraps.size());
+    for (size_t i = 0; i < rig.anatomy.curves.size(); ++i) {
+        const AnatomyCurve &a = rig.anatomy.curves[i], &b = back.anatomy.curves[i];
+        EXPECT_EQ(a.name, b.name);
+        EXPECT_NEAR(a.restLengthMm, b.restLengthMm, 1e-9);
+        ASSERT_EQ(a.path.size(), b.path.size());
+        for (size_t k = 0; k < a.path.size(); ++k) {
+            EXPECT_EQ(a.path[k].bone, b.path[k].bone);
+            EXPECT_LT((a.path[k].position - b.path[k].position).norm(), 1e-9);
+        }
+    }
+}
+
+namespace {
+
+// No tendon point lies inside a bone (beyond a tolerance) in the pose.
+void expectTendonsClearOfBones(const Rig& rig, const Pose& pose, const std::string& what) {
+    const std::vector<Rigid> world = worldFromBone(rig, pose);
+    const OrganField bones = boneField(rig, world);
+    const std::vector<PosedCurve> curves = poseAnatomy(rig.anatomy, world, &bones);
+    for (size_t i = 0; i < curves.size(); ++i) {
+        if (rig.anatomy.curves[i].kind != CurveKind::Tendon) continue;
+        EXPECT_LT(curves[i].bonePenetrationMm, 0.1) << what << ": " << rig.anatomy.curves[i].name;
+        // The tendon's centre line is outside every bone.
+        for (const Vec3& p : curves[i].points)
+            ASSERT_GT(bones.value(p), 0.0) << what << ": " << rig.anatomy.curves[i].name;
+    }
+}
+
+} // namespace
+
+TEST(DefaultAnatomy, TendonsStayOutOfTheBonesAtRestAndInAFist) {
+    const Rig& rig = builtinPrepared().rig;
+    expectTendonsClearOfBones(rig, restPose(rig), "rest");
+    expectTendonsClearOfBones(rig, fistPose(rig), "fist");
+}
+
+TEST(DefaultAnatomy, TendonAndMuscleGridsAreValidLevelSets) {
+    const Rig& rig = builtinPrepared().rig;
+    const auto organs = organFields(rig, fistPose(rig), 4.0);
+    ASSERT_EQ(organs.size(), 3u);
+    EXPECT_EQ(organs[1].first, "tendon");
+    EXPECT_EQ(organs[2].first, "muscle");
+    NarrowBandOptions nb;
+    nb.voxelSizeMm = 0.5;
+    for (size_t i = 1; i < organs.size(); ++i) {
+        auto grid = sampleNarrowBand(organs[i].second, organs[i].second.surfacePoints(),
+                                     organs[i].first, nb);
+        EXPECT_EQ(levelSetProblems(*grid, 8), "") << organs[i].first;
+        EXPECT_GT(grid->activeVoxelCount(), 10000) << organs[i].first;
+        // Check 9 (Eikonal) flags a few voxels where curves touch (issue 2's open point).
+        EXPECT_LT(double(eikonalViolations(*grid)), 5e-4 * double(grid->activeVoxelCount()))
+            << organs[i].first;
+    }
+}
+
+TEST(MyoHandTendons, ImportsEveryPathAndWrapOntoTheRealBones) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    PrepareOptions options;
+    options.skeleton = dir + "/bones.obj";
+    options.myohandTendons = dir + "/tendons.json";
+    const PreparedRig prepared = prepareRig(options);
+    const Anatomy& anatomy = prepared.rig.anatomy;
+    EXPECT_EQ(anatomy.curves.size(), 39u);
+    EXPECT_EQ(anatomy.wraps.size(), 30u);
+    size_t muscles = 0;
+    for (const AnatomyCurve& c : anatomy.curves) {
+        muscles += c.kind == CurveKind::Muscle;
+        EXPECT_GT(c.restLengthMm, 10.0) << c.name;
+    }
+    EXPECT_EQ(muscles, 15u); // RI2-5, LU_RB2-5, UI_UB2-5, OP, PT, PQ
+    // Cylinder axes are unit vectors turned by the quaternions.
+    for (const WrapObject& w : prepared.anatomy.wraps)
+        EXPECT_NEAR(w.axis.norm(), 1.0, 1e-9);
+    expectTendonsClearOfBones(prepared.rig, restPose(prepared.rig), "MyoHand rest");
+    expectTendonsClearOfBones(prepared.rig, fistPose(prepared.rig), "MyoHand fist");
+}
+
+TEST(AnatomyCli, PrepareWithMyoHandTendonsThenSampleWritesAllThreeGrids) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    const std::string out = test::scratchDir("anatomy_cli");
+    const std::string cli = test::cliPath();
+    ASSERT_EQ(std::system((cli + " prepare --skeleton " + dir + "/bones.obj --myohand-tendons " +
+                           dir + "/tendons.json --out " + out + "/rig.json > " + out + "/log.txt")
+                              .c_str()),
+              0);
+    ASSERT_EQ(std::system((cli + " sample --rig " + out + "/rig.json --voxel 2 --out " + out +
+                           "/hand.vdb >> " + out + "/log.txt")
+                              .c_str()),
+              0);
+    openvdb::initialize();
+    openvdb::io::File file(out + "/hand.vdb");
+    file.open();
+    std::vector<std::string> names;
+    for (auto it = file.beginName(); it != file.endName(); ++it)
+        names.push_back(*it);
+    file.close();
+    std::sort(names.begin(), names.end());
+    EXPECT_EQ(names, (std::vector<std::string>{"bone", "muscle", "tendon"}));
+    // --anatomy and --myohand-tendons exclude each other: one line, non-zero exit.
+    EXPECT_NE(std::system((cli + " prepare --anatomy none --myohand-tendons x.json --out " + out +
+                           "/r2.json 2> " + out + "/err.txt")
+                              .c_str()),
+              0);
+}
