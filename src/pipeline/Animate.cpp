@@ -15,6 +15,7 @@
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/LevelSetUtil.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>

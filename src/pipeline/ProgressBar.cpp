@@ -1,5 +1,6 @@
 #include "pipeline/ProgressBar.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <unistd.h>
@@ -8,7 +9,7 @@ namespace handvdb {
 
 ProgressBar::ProgressBar(int total, bool enabled)
     : total_(total), visible_(enabled && total > 0 && isatty(STDERR_FILENO)),
-      start_(std::chrono::steady_clock::now()) {}
+      start_(std::chrono::steady_clock::now()), lastDoneTime_(start_) {}
 
 ProgressBar::~ProgressBar() {
     finish();
@@ -16,9 +17,15 @@ ProgressBar::~ProgressBar() {
 
 void ProgressBar::update(int done, const std::string& what) {
     if (!visible_) return;
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    const double left = done > 0 ? elapsed / done * (total_ - done) : -1.0;
+    const auto now = std::chrono::steady_clock::now();
+    if (done != lastDone_) {
+        lastDone_ = done;
+        lastDoneTime_ = now;
+    }
+    auto seconds = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+    const double perItem = done > 0 ? seconds(start_, lastDoneTime_) / done : -1.0;
+    const double left =
+        done > 0 ? std::max(0.0, perItem * (total_ - done) - seconds(lastDoneTime_, now)) : -1.0;
     constexpr int width = 24;
     const int filled = total_ > 0 ? width * done / total_ : 0;
     std::string bar(size_t(filled), '#');

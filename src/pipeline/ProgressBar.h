@@ -18,7 +18,8 @@ class ProgressBar {
     ProgressBar& operator=(const ProgressBar&) = delete;
 
     /// @brief Redraws the bar: done items finished, now working on `what` (e.g. "frame 7: bone").
-    /// The time left is the mean time per finished item times the items left.
+    /// The time left is the mean time per finished item times the items left, less the time
+    /// already spent on the current item.
     void update(int done, const std::string& what);
     /// @brief Clears the bar's line (also done by the destructor).
     void finish();
@@ -28,6 +29,8 @@ class ProgressBar {
     int total_;
     bool visible_;
     std::chrono::steady_clock::time_point start_;
+    int lastDone_ = 0; ///< items finished at lastDoneTime_
+    std::chrono::steady_clock::time_point lastDoneTime_;
 };
 
 /// @brief "1:05" for 65 seconds, "1:02:03" past an hour; "--:--" when unknown (negative).

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 
@@ -58,7 +59,10 @@ void runAnimate(const AnimateArgs& a) {
                 a.density ? " + density" : "", a.outDir.c_str(), report.files.size(),
                 report.frameSeconds.empty() ? 0.0 : total / report.frameSeconds.size());
     std::printf("first %s, last %s; done in %.1f s\n", report.files.front().c_str(),
-                sequenceFileName(options.prefix, plan.frames.last, "vdb").c_str(),
+                (std::filesystem::path(a.outDir) /
+                 sequenceFileName(options.prefix, plan.frames.last, "vdb"))
+                    .string()
+                    .c_str(),
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
 }
 
