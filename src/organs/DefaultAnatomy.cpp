@@ -46,40 +46,13 @@ class Placer {
         const Vec3 dir = dirBone.normalized();
         const Vec3 c(b.boundsBone.lo.x() + u * b.boundsBone.extent().x(), b.boundsBone.center().y(),
                      b.boundsBone.center().z());
-        // March out of the bone, then bisect the crossing.
-        const double step = 0.25;
-        double inside = 0, outside = 0;
-        for (double t = 0; t < 40; t += step) {
-            if (b.hrbf.value(c + t * dir) > 0) {
-                outside = t;
-                break;
-            }
-            inside = t;
-        }
-        for (int i = 0; i < 30 && outside > inside; ++i) {
-            const double mid = 0.5 * (inside + outside);
-            (b.hrbf.value(c + mid * dir) > 0 ? outside : inside) = mid;
-        }
-        return b.worldFromBoneRest() * (c + (outside + offsetMm) * dir);
+        return b.worldFromBoneRest() * (c + (surfaceDepth(b, c, dir) + offsetMm) * dir);
     }
 
     /// Distance (mm) from the world point `fromWorld` (inside `bone`) to its surface along dirBone.
     double depthAlong(int bone, const Vec3& fromWorld, const Vec3& dirBone) const {
         const RigBone& b = rig_.bones[size_t(bone)];
-        const Vec3 c = b.worldFromBoneRest().inverse() * fromWorld, dir = dirBone.normalized();
-        double inside = 0, outside = 0;
-        for (double t = 0; t < 40; t += 0.25) {
-            if (b.hrbf.value(c + t * dir) > 0) {
-                outside = t;
-                break;
-            }
-            inside = t;
-        }
-        for (int i = 0; i < 30 && outside > inside; ++i) {
-            const double mid = 0.5 * (inside + outside);
-            (b.hrbf.value(c + mid * dir) > 0 ? outside : inside) = mid;
-        }
-        return outside;
+        return surfaceDepth(b, b.worldFromBoneRest().inverse() * fromWorld, dirBone.normalized());
     }
 
     /// A cylinder around the joint where `child` turns on its parent: axis = the parent's flexion
@@ -123,6 +96,24 @@ class Placer {
     }
 
   private:
+    // Distance from cBone (bone frame, inside the bone) along dir to the HRBF surface: march out
+    // in quarter-millimetre steps, then bisect the crossing.
+    static double surfaceDepth(const RigBone& b, const Vec3& cBone, const Vec3& dir) {
+        double inside = 0, outside = 0;
+        for (double t = 0; t < 40; t += 0.25) {
+            if (b.hrbf.value(cBone + t * dir) > 0) {
+                outside = t;
+                break;
+            }
+            inside = t;
+        }
+        for (int i = 0; i < 30 && outside > inside; ++i) {
+            const double mid = 0.5 * (inside + outside);
+            (b.hrbf.value(cBone + mid * dir) > 0 ? outside : inside) = mid;
+        }
+        return outside;
+    }
+
     const Rig& rig_;
 };
 
