@@ -398,3 +398,89 @@ TEST(AnatomyCli, PrepareWithMyoHandTendonsThenSampleWritesAllThreeGrids) {
                               .c_str()),
               0);
 }
+
+namespace {
+
+// Fraction of the tendon grid's inside voxels that lie more than 0.5 mm inside a bone.
+double tendonVoxelsDeepInBone(const Rig& rig, const Pose& pose, double voxelMm) {
+    const auto organs = organFields(rig, pose, 4.0);
+    const OrganField* bone = nullptr;
+    const OrganField* tendon = nullptr;
+    for (const auto& [name, field] : organs) {
+        if (name == "bone") bone = &field;
+        if (name == "tendon") tendon = &field;
+    }
+    EXPECT_TRUE(bone && tendon);
+    if (!bone || !tendon) return 1.0;
+    NarrowBandOptions nb;
+    nb.voxelSizeMm = voxelMm;
+    auto grid = sampleNarrowBand(*tendon, tendon->surfacePoints(), "tendon", nb);
+    size_t inside = 0, deep = 0;
+    for (auto it = grid->cbeginValueOn(); it; ++it) {
+        if (!(*it < 0)) continue;
+        ++inside;
+        const openvdb::Vec3d p = grid->indexToWorld(it.getCoord());
+        deep += bone->value(Vec3(p.x(), p.y(), p.z())) < -0.5;
+    }
+    EXPECT_GT(inside, 1000u);
+    return inside ? double(deep) / double(inside) : 1.0;
+}
+
+} // namespace
+
+TEST(DefaultAnatomy, FewerThanOnePercentOfTendonVoxelsAreDeepInBone) {
+    const Rig& rig = builtinPrepared().rig;
+    EXPECT_LT(tendonVoxelsDeepInBone(rig, restPose(rig), 0.5), 0.01);
+    EXPECT_LT(tendonVoxelsDeepInBone(rig, fistPose(rig), 0.5), 0.01);
+}
+
+TEST(MyoHandTendons, FewerThanOnePercentOfTendonVoxelsAreDeepInBone) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    PrepareOptions options;
+    options.skeleton = dir + "/bones.obj";
+    options.myohandTendons = dir + "/tendons.json";
+    const Rig rig = prepareRig(options).rig;
+    // 1 mm voxels keep this test short; the tendons from the elbow make MyoHand's grid large.
+    EXPECT_LT(tendonVoxelsDeepInBone(rig, restPose(rig), 1.0), 0.01);
+    EXPECT_LT(tendonVoxelsDeepInBone(rig, fistPose(rig), 1.0), 0.01);
+}
+
+TEST(DefaultAnatomy, TendonsFollowTheirBonesAndFlexorsShortenInFlexion) {
+    const Rig& rig = builtinPrepared().rig;
+    Pose flexed = restPose(rig);
+    const int pp = rig.find("2proxph"), mp = rig.find("2midph"), dp = rig.find("2distph");
+    ASSERT_TRUE(pp >= 0 && mp >= 0 && dp >= 0);
+    for (int b : {pp, mp, dp})
+        flexed.angles[size_t(b)].flexDeg = 60;
+    std::map<std::string, double> restLength, flexedLength;
+    for (const Pose* pose : {&flexed}) {
+        const std::vector<Rigid> world = worldFromBone(rig, *pose);
+        const OrganField bones = boneField(rig, world);
+        const std::vector<PosedCurve> curves = poseAnatomy(rig.anatomy, world, &bones);
+        for (size_t i = 0; i < curves.size(); ++i) {
+            const AnatomyCurve& c = rig.anatomy.curves[i];
+            restLength[c.name] = c.restLengthMm;
+            flexedLength[c.name] = curves[i].lengthMm;
+            if (c.name != "FDP2") continue;
+            // The insertion moved with the distal phalanx (within the push clearance).
+            const PathElement& last = c.path.back();
+            ASSERT_EQ(last.bone, dp);
+            const Vec3 insertion = world[size_t(dp)] * last.position;
+            EXPECT_LT((curves[i].points.back() - insertion).norm(), c.radiusMm + 0.5);
+            const Vec3 restInsertion = rig.bones[size_t(dp)].worldFromBoneRest() * last.position;
+            EXPECT_GT((insertion - restInsertion).norm(), 10.0); // the fingertip really moved
+        }
+    }
+    // Flexing the finger shortens its flexors (they lengthen on extension) and stretches its
+    // extensor; the other fingers' tendons do not change.
+    EXPECT_LT(flexedLength["FDP2"], restLength["FDP2"] - 5.0);
+    EXPECT_LT(flexedLength["FDS2_radial"], restLength["FDS2_radial"] - 3.0);
+    EXPECT_GT(flexedLength["EDC2"], restLength["EDC2"] + 5.0);
+    EXPECT_NEAR(flexedLength["FDP4"], restLength["FDP4"], 0.05);
+    // At rest every muscle has its rest length, so its radius scale is exactly 1.
+    const std::vector<Rigid> rest = worldFromBone(rig, restPose(rig));
+    const OrganField bones = boneField(rig, rest);
+    const std::vector<PosedCurve> atRest = poseAnatomy(rig.anatomy, rest, &bones);
+    for (const PosedCurve& c : atRest)
+        EXPECT_NEAR(c.radiusScale, 1.0, 1e-9);
+}

@@ -80,10 +80,11 @@ Anatomy bindAnatomy(const AnatomyDescription& description, const Rig& rig, const
     for (const RigBone& b : rig.bones)
         rest.push_back(b.worldFromBoneRest());
     const OrganField bones = boneField(rig, rest);
-    for (AnatomyCurve& c : out.curves) {
+    for (AnatomyCurve& c : out.curves)
         c.restLengthMm = 0;
-        c.restLengthMm = poseCurve(c, out, rest, &bones, options).lengthMm;
-    }
+    const std::vector<PosedCurve> restCurves = poseAnatomy(out, rest, &bones, options);
+    for (size_t i = 0; i < out.curves.size(); ++i)
+        out.curves[i].restLengthMm = restCurves[i].lengthMm;
     return out;
 }
 

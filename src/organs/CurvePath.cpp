@@ -167,16 +167,18 @@ PosedCurve poseCurve(const AnatomyCurve& curve, const Anatomy& anatomy,
             t = len > 0 ? t / len : 0.0;
         out.lengthMm = len;
     };
-    auto setRadii = [&] {
+    auto setRadii = [&](bool scaled) {
         out.radiusScale = 1.0;
-        if (curve.kind == CurveKind::Muscle && curve.restLengthMm > 0 && out.lengthMm > 0)
+        if (scaled && curve.kind == CurveKind::Muscle && curve.restLengthMm > 0 && out.lengthMm > 0)
             out.radiusScale = std::sqrt(curve.restLengthMm / out.lengthMm);
         out.radii.resize(n);
         for (size_t i = 0; i < n; ++i)
             out.radii[i] = curve.radiusAt(out.t[i]) * out.radiusScale;
     };
+    // The push works with the unscaled radii, so that the rest pose reproduces its rest length
+    // exactly (scale 1); the volume-keeping scale comes from the final length.
     measure();
-    setRadii();
+    setRadii(bones == nullptr);
 
     // 2. Out of the bones: push each point along the bone gradient until its surface clears the
     // bone; smoothing rounds in between bend the curve around the bone instead of kinking it.
@@ -205,7 +207,7 @@ PosedCurve poseCurve(const AnatomyCurve& curve, const Anatomy& anatomy,
         for (int it = 0; it < options.pushIterations; ++it)
             if (push() == 0) break;
         measure();
-        setRadii();
+        setRadii(true);
         double worst = 0;
         for (size_t i = 0; i < n; ++i)
             worst = std::max(worst, out.radii[i] - bones->value(out.points[i]));
