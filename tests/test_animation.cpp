@@ -11,6 +11,8 @@
 #include "io/VdbFile.h"
 #include "pipeline/Animate.h"
 #include "pipeline/Demo.h"
+#include "pipeline/OrganFields.h"
+#include "pipeline/Prepare.h"
 #include "pipeline/ProgressBar.h"
 #include "render/ContactSheet.h"
 #include "skeleton/DefaultHand.h"
@@ -374,6 +376,35 @@ TEST(AnimateSequence, FramesAreByteIdenticalWhateverTheThreadCount) {
     EXPECT_EQ(meta.strings["animation"], "wave.json");
     EXPECT_DOUBLE_EQ(nlohmann::json::parse(meta.strings["pose"])["2proxph"]["abd"].get<double>(),
                      12);
+}
+
+TEST(AnimateSequence, EveryOrganTheRigHasIsInEveryFrame) {
+    // With the built-in anatomy the rig has more organs than bone; the sequence holds whatever
+    // organFields() lists (no organ names in the animation code), each with its density grid.
+    const Rig anatomyRig = prepareRig(PrepareOptions{}).rig;
+    std::vector<std::string> organs;
+    for (const auto& [name, field] : organFields(anatomyRig, restPose(anatomyRig)))
+        organs.push_back(name);
+    ASSERT_GT(organs.size(), 1u) << "the built-in anatomy adds organs to the bones";
+    const Animation a = animationFromJson(anatomyRig, smallWave(), "wave.json");
+    AnimateOptions options;
+    options.voxelSizeMm = 2.0;
+    options.frames = FrameSpan{2, 2};
+    options.density = true;
+    options.meshes = true;
+    const std::string dir = test::scratchDir("animate_organs");
+    const AnimateReport report =
+        animate(anatomyRig, a, planAnimation(anatomyRig, a, options), dir, options);
+    EXPECT_EQ(report.organs, organs);
+    std::set<std::string> expected(organs.begin(), organs.end()), names;
+    for (const std::string& o : organs)
+        expected.insert(o + "_density");
+    expected.insert("density");
+    for (const auto& g : readVdbFile(dir + "/hand_0002.vdb"))
+        names.insert(g->getName());
+    EXPECT_EQ(names, expected);
+    for (const std::string& o : organs)
+        EXPECT_TRUE(fs::exists(dir + "/meshes/" + sequenceFileName(o, 2, "ply"))) << o;
 }
 
 TEST(AnimateCli, FramesSubsetWritesExactlyThoseFilesWithMeshesAndRenders) {

@@ -5,8 +5,7 @@
 
 #include "io/JsonUtil.h"
 #include "io/RigFile.h"
-#include "skeleton/DefaultHand.h"
-#include "skeleton/Rig.h"
+#include "pipeline/Prepare.h"
 
 #include <nlohmann/json.hpp>
 
@@ -34,9 +33,8 @@ TEST(Blender, ImportsTheSequenceChecksGridsAndFramesAndMeshesAGrid) {
         GTEST_SKIP() << "blender is not on PATH (tools/install-deps.sh installs it); skipping the "
                         "Blender import check";
     const std::string dir = test::scratchDir("blender");
-    Rig rig = buildRig(buildDefaultHandSkeleton());
-    rig.source = "builtin";
-    writeRigFile(rig, dir + "/rig.json");
+    // The built-in hand with its anatomy: every organ the rig has goes into the files.
+    writeRigFile(prepareRig(PrepareOptions{}).rig, dir + "/rig.json");
     std::ofstream(dir + "/wave.json") << R"({"keyframes": [
         {"frame": 1, "pose": {}}, {"frame": 3, "pose": {"2proxph": {"abd": 20}}}]})";
     ASSERT_EQ(run(test::cliPath() + " animate --rig " + dir + "/rig.json --animation " + dir +
@@ -57,8 +55,8 @@ TEST(Blender, ImportsTheSequenceChecksGridsAndFramesAndMeshesAGrid) {
     EXPECT_TRUE(r["is_sequence"].get<bool>()) << r.dump();
     EXPECT_EQ(r["frame_start"], 1);
     EXPECT_EQ(r["frame_duration"], 3);
-    // Our grids by name: every organ level set (bone today; tendon, muscle, skin as they come) and
-    // the density fog grids.
+    // Our grids by name: every organ level set (bone, tendon, muscle; skin when it comes) and the
+    // density fog grids.
     const auto grids = r["grids"].get<std::vector<std::string>>();
     auto has = [&](const std::string& name) {
         return std::find(grids.begin(), grids.end(), name) != grids.end();
@@ -66,6 +64,7 @@ TEST(Blender, ImportsTheSequenceChecksGridsAndFramesAndMeshesAGrid) {
     EXPECT_TRUE(has("bone")) << r["grids"].dump();
     EXPECT_TRUE(has("bone_density")) << r["grids"].dump();
     EXPECT_TRUE(has("density")) << r["grids"].dump();
+    EXPECT_TRUE(has("tendon") && has("muscle")) << r["grids"].dump();
     for (const std::string organ : {"tendon", "muscle", "skin"}) {
         if (has(organ)) {
             EXPECT_TRUE(has(organ + "_density")) << organ;

@@ -5,6 +5,7 @@
 #include "io/PngIo.h"
 #include "io/RigFile.h"
 #include "io/SkeletonObj.h"
+#include "pipeline/Prepare.h"
 #include "render/ContactSheet.h"
 #include "skeleton/DefaultHand.h"
 
@@ -36,9 +37,9 @@ nlohmann::json indexWaveAnimation() {
   "interpolation": "smooth",
   "keyframes": [
     {"frame": 1, "pose": {}},
-    {"frame": 4, "pose": {"2proxph": {"abd": 20}}},
-    {"frame": 9, "pose": {"2proxph": {"abd": -10}}},
-    {"frame": 12, "pose": {}}
+    {"frame": 3, "pose": {"2proxph": {"abd": 20}}},
+    {"frame": 6, "pose": {"2proxph": {"abd": -10}}},
+    {"frame": 8, "pose": {}}
   ]
 })");
 }
@@ -50,13 +51,17 @@ DemoReport runDemo(const std::string& outDir, const DemoOptions& options) {
     const std::vector<NamedMesh> bones = buildDefaultHandSkeleton();
     const std::string skeletonPath = outDir + "/skeleton.obj";
     writeSkeletonObj(bones, skeletonPath);
-    Rig rig = buildRig(readSkeleton(skeletonPath));
-    rig.source = skeletonPath;
+    PrepareOptions prepare;
+    prepare.skeleton = skeletonPath;
+    prepare.anatomy = "builtin";
+    const Rig rig = prepareRig(prepare).rig;
     const std::string rigPath = outDir + "/rig.json";
     writeRigFile(rig, rigPath);
     report.files.insert(report.files.end(), {skeletonPath, rigPath});
-    report.lines.push_back(format("rigged the built-in hand (%.0f bones) in %.2f s -> ",
-                                  double(rig.bones.size()), secondsSince(t0)) +
+    report.lines.push_back(format("rigged the built-in hand (%.0f bones, %.0f tendon and muscle "
+                                  "curves) in %.2f s -> ",
+                                  double(rig.bones.size()), double(rig.anatomy.curves.size()),
+                                  secondsSince(t0)) +
                            rigPath);
 
     const std::string animationPath = outDir + "/index-wave.json";

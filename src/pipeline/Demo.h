@@ -1,6 +1,7 @@
 #pragma once
 /// @file Demo.h
-/// @brief The main job on the built-in hand, end to end: skeleton -> rig -> the paper's index
+/// @brief The main job on the built-in hand, end to end: skeleton -> rig with the built-in
+/// anatomy (pipeline/Prepare.h, tendons and muscles) -> the paper's index
 /// finger swinging from side to side (samples/animations/index-wave.json) -> a .vdb sequence of
 /// every organ the rig has, marching-tetrahedra meshes, palmar and dorsal renders per frame and a
 /// contact sheet of them. What `handvdb demo` (and `make demo`) runs.
