@@ -1,5 +1,6 @@
 #include "TestUtil.h"
 
+#include "core/Error.h"
 #include "polygonize/MarchingTetrahedra.h"
 
 #include <openvdb/openvdb.h>
@@ -111,12 +112,14 @@ Vec3 closestPointOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const V
 /// Largest distance from a vertex of `from` to the surface of `to` (triangles hashed in cells).
 double maxVertexToSurface(const TriangleMesh& from, const TriangleMesh& to, double cell) {
     auto key = [](long long x, long long y, long long z) {
-        return (uint64_t(x & 0x1FFFFF) << 42) | (uint64_t(y & 0x1FFFFF) << 21) | uint64_t(z & 0x1FFFFF);
+        return (uint64_t(x & 0x1FFFFF) << 42) | (uint64_t(y & 0x1FFFFF) << 21) |
+               uint64_t(z & 0x1FFFFF);
     };
     std::unordered_map<uint64_t, std::vector<uint32_t>> cells;
     for (uint32_t i = 0; i < to.triangles.size(); ++i) {
         Aabb b;
-        for (uint32_t v : to.triangles[i]) b.expand(to.vertices[v]);
+        for (uint32_t v : to.triangles[i])
+            b.expand(to.vertices[v]);
         const Eigen::Array3d lo = (b.lo / cell).array().floor(), hi = (b.hi / cell).array().floor();
         for (long long x = (long long)lo.x(); x <= (long long)hi.x(); ++x)
             for (long long y = (long long)lo.y(); y <= (long long)hi.y(); ++y)
@@ -130,12 +133,13 @@ double maxVertexToSurface(const TriangleMesh& from, const TriangleMesh& to, doub
         for (int dx = -1; dx <= 1; ++dx)
             for (int dy = -1; dy <= 1; ++dy)
                 for (int dz = -1; dz <= 1; ++dz) {
-                    auto it = cells.find(key((long long)c.x() + dx, (long long)c.y() + dy, (long long)c.z() + dz));
+                    auto it = cells.find(
+                        key((long long)c.x() + dx, (long long)c.y() + dy, (long long)c.z() + dz));
                     if (it == cells.end()) continue;
                     for (uint32_t t : it->second) {
                         const auto& tri = to.triangles[t];
-                        const Vec3 q = closestPointOnTriangle(p, to.vertices[tri[0]], to.vertices[tri[1]],
-                                                              to.vertices[tri[2]]);
+                        const Vec3 q = closestPointOnTriangle(
+                            p, to.vertices[tri[0]], to.vertices[tri[1]], to.vertices[tri[2]]);
                         best = std::min(best, (q - p).norm());
                     }
                 }
@@ -150,8 +154,10 @@ TriangleMesh openvdbMesh(const openvdb::FloatGrid& grid) {
     std::vector<openvdb::Vec4I> quads;
     openvdb::tools::volumeToMesh(grid, points, tris, quads, 0.0, 0.0);
     TriangleMesh m;
-    for (const auto& p : points) m.vertices.emplace_back(p.x(), p.y(), p.z());
-    for (const auto& t : tris) m.triangles.push_back({t[0], t[1], t[2]});
+    for (const auto& p : points)
+        m.vertices.emplace_back(p.x(), p.y(), p.z());
+    for (const auto& t : tris)
+        m.triangles.push_back({t[0], t[1], t[2]});
     for (const auto& q : quads) {
         m.triangles.push_back({q[0], q[1], q[2]});
         m.triangles.push_back({q[0], q[2], q[3]});
@@ -191,8 +197,9 @@ TEST(MarchingTetrahedra, SphereIsClosedAndAccurate) {
 TEST(MarchingTetrahedra, TorusIsClosedAndAccurate) {
     const double voxel = 0.25, R = 10.0, r = 5.0; // minor radius / voxel = 20
     const Vec3 c(-0.4, 0.9, 2.2);
-    const auto grid = sampledLevelSet([&](const Vec3& p) { return torusSdf(p, c, R, r); },
-                                      Aabb{c - Vec3(R + r, R + r, r), c + Vec3(R + r, R + r, r)}, voxel);
+    const auto grid =
+        sampledLevelSet([&](const Vec3& p) { return torusSdf(p, c, R, r); },
+                        Aabb{c - Vec3(R + r, R + r, r), c + Vec3(R + r, R + r, r)}, voxel);
     const TriangleMesh mesh = marchingTetrahedra(*grid);
     expectClosedManifold(mesh, 0);
     EXPECT_NEAR(meshArea(mesh) / (4 * kPi * kPi * R * r), 1.0, 0.005);
@@ -239,9 +246,8 @@ TEST(MarchingTetrahedra, SameMeshForAnyThreadCount) {
 TEST(MarchingTetrahedra, ValuesExactlyAtIsoGiveNoDegenerateTriangles) {
     // A cube whose faces lie on voxel centres: many values are exactly 0 (the iso value).
     const double voxel = 1.0, half = 6.0;
-    const auto grid = sampledLevelSet(
-        [&](const Vec3& p) { return p.cwiseAbs().maxCoeff() - half; },
-        Aabb{Vec3::Constant(-half), Vec3::Constant(half)}, voxel);
+    const auto grid = sampledLevelSet([&](const Vec3& p) { return p.cwiseAbs().maxCoeff() - half; },
+                                      Aabb{Vec3::Constant(-half), Vec3::Constant(half)}, voxel);
     const TriangleMesh mesh = marchingTetrahedra(*grid);
     expectClosedManifold(mesh, 2);
     // Zero counts as outside, so the surface sits just inside the faces; linear interpolation
@@ -289,4 +295,86 @@ TEST(MarchingTetrahedra, EmptyAndAllInsideGridsGiveEmptyMeshes) {
     // Active voxels but no sign change.
     empty->tree().setValue(openvdb::Coord(3, 4, 5), 1.0f);
     EXPECT_TRUE(marchingTetrahedra(*empty).triangles.empty());
+}
+
+TEST(MarchingTetrahedra, ActiveTilesAreMarchedLikeVoxels) {
+    // A 16^3-voxel box filled through the tree: its 8 leaf-sized blocks become active tiles.
+    auto grid = openvdb::FloatGrid::create(1.5f);
+    grid->setGridClass(openvdb::GRID_LEVEL_SET);
+    grid->tree().fill(openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(15)), -1.0f, true);
+    ASSERT_TRUE(grid->tree().hasActiveTiles());
+    const TriangleMesh mesh = marchingTetrahedra(*grid);
+    expectClosedManifold(mesh, 2);
+    // Crossings 0.4 voxel beyond the box's outer voxel centres, i.e. a box of 15.8 voxels.
+    EXPECT_NEAR(meshVolume(mesh), std::pow(15.8, 3), 0.01 * std::pow(15.8, 3));
+
+    openvdb::FloatGrid voxels(*grid);
+    voxels.tree().voxelizeActiveTiles();
+    ASSERT_FALSE(voxels.tree().hasActiveTiles());
+    EXPECT_TRUE(sameMesh(mesh, marchingTetrahedra(voxels)));
+}
+
+TEST(MarchingTetrahedra, GridsFarFromTheOriginWorkUpToTheIndexLimit) {
+    // 4 * 10^6 voxels from the origin on every axis (the limit is 2^23, about 8.4 * 10^6).
+    const double voxel = 0.5, r = 4.0;
+    auto sphereAt = [&](const Vec3& c) {
+        return sampledLevelSet([&](const Vec3& p) { return (p - c).norm() - r; },
+                               Aabb{c - Vec3::Constant(r), c + Vec3::Constant(r)}, voxel);
+    };
+    const Vec3 far(2.0e6, -2.0e6, 2.0e6);
+    const TriangleMesh mesh = marchingTetrahedra(*sphereAt(far));
+    const MeshTopology topo = meshTopology(mesh); // (float rounding would merge vertices here)
+    EXPECT_EQ(topo.boundaryEdges, 0u);
+    EXPECT_EQ(topo.nonManifoldEdges, 0u);
+    EXPECT_EQ(topo.misorientedEdges, 0u);
+    EXPECT_EQ(topo.degenerateTriangles, 0u);
+    EXPECT_EQ(topo.eulerCharacteristic, 2);
+    TriangleMesh centred = mesh;
+    for (Vec3& v : centred.vertices)
+        v -= far;
+    EXPECT_NEAR(meshVolume(centred) / (4.0 / 3.0 * kPi * r * r * r), 1.0, 0.02);
+
+    EXPECT_THROW(marchingTetrahedra(*sphereAt(Vec3(5.0e6, 0, 0))), Error);
+}
+
+TEST(MarchingTetrahedra, InvalidLevelSetsGiveValidIndicesAndNoCrash) {
+    // Random values and random active states: sign changes between inactive voxels, holes
+    // and islands everywhere. The mesh may be open, but every index is valid, no triangle is
+    // degenerate, no edge has more than two triangles, and the result does not depend on the
+    // thread count.
+    for (unsigned seed : {1u, 2u, 3u}) {
+        auto grid = openvdb::FloatGrid::create(1.0f);
+        grid->setGridClass(openvdb::GRID_LEVEL_SET);
+        auto acc = grid->getAccessor();
+        uint32_t state = seed * 2654435761u;
+        auto next = [&state] {
+            state = state * 1664525u + 1013904223u;
+            return state >> 8;
+        };
+        for (int x = -13; x < 13; ++x)
+            for (int y = -9; y < 17; ++y)
+                for (int z = -5; z < 21; ++z) {
+                    const float v = float(int(next() % 2001) - 1000) / 1000.0f;
+                    acc.setValue(openvdb::Coord(x, y, z), v);
+                    if (next() % 3 == 0) acc.setValueOff(openvdb::Coord(x, y, z));
+                }
+        TriangleMesh one, two;
+        {
+            tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+            one = marchingTetrahedra(*grid);
+        }
+        {
+            tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+            two = marchingTetrahedra(*grid);
+        }
+        ASSERT_GT(one.triangles.size(), 1000u) << "seed " << seed;
+        EXPECT_TRUE(sameMesh(one, two)) << "seed " << seed;
+        for (const auto& t : one.triangles)
+            for (uint32_t v : t)
+                ASSERT_LT(v, one.vertices.size());
+        const MeshTopology topo = meshTopology(one);
+        EXPECT_EQ(topo.nonManifoldEdges, 0u) << "seed " << seed;
+        EXPECT_EQ(topo.misorientedEdges, 0u) << "seed " << seed;
+        EXPECT_EQ(topo.degenerateTriangles, 0u) << "seed " << seed;
+    }
 }

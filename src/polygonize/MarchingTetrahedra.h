@@ -28,10 +28,15 @@ struct MarchingTetrahedraOptions {
 /// its ends so that no two vertices coincide and no triangle has zero area) and shared by all
 /// triangles around that edge.
 /// The result is closed, 2-manifold and consistently oriented wherever the level set is valid
-/// (its sign changes only inside the active band).
+/// (its sign changes only next to active voxels). Where it is not, a tetrahedron whose crossed
+/// edges do not all have an active end is left out (the mesh gets a hole there, but every index
+/// is valid and no edge has more than two triangles). Active tiles are marched like voxels.
 /// Output: vertices in world mm (grid.transform().indexToWorld), triangles counter-clockwise seen
-/// from outside (the positive side), normals outward. Multithreaded with TBB per leaf node and
-/// merged in leaf order, so the output is identical for any thread count.
+/// from outside (the positive side), normals outward. Multithreaded with TBB over leaf-sized
+/// blocks written at ranges fixed by prefix sums, so the output is identical for any thread count.
+/// Throws Error when the grid has a leaf beyond +-(2^23 - 24) voxels (8.4 million) on an axis.
+/// The output arrays may have spare capacity (rounded up to whole 2 MiB pages for transparent
+/// huge pages, see docs/meshing.md); it is never touched.
 TriangleMesh marchingTetrahedra(const openvdb::FloatGrid& grid,
                                 const MarchingTetrahedraOptions& options = {});
 
