@@ -15,8 +15,7 @@ void setSize(AnatomyCurve& c) {
     const std::string& n = c.name;
     auto spindle = [&](double maxMm, double endMm) {
         c.kind = CurveKind::Muscle;
-        c.radiusProfile = {
-            {0.0, endMm}, {0.25, 0.85 * maxMm}, {0.5, maxMm}, {0.75, 0.85 * maxMm}, {1.0, endMm}};
+        c.radiusProfile = spindleProfile(maxMm, endMm);
     };
     if (startsWith(n, "RI")) return spindle(4.0, 0.8);    // interossei (radial)
     if (startsWith(n, "UI_UB")) return spindle(3.5, 0.8); // interossei (ulnar) + ulnar band

@@ -134,19 +134,18 @@ PosedCurve poseCurve(const AnatomyCurve& curve, const Anatomy& anatomy,
                      const CurvePathOptions& options) {
     // 1. Control points in the pose, with each wrap's arc inserted between its neighbours.
     std::vector<Vec3> guide;
-    std::vector<const WrapObject*> pendingWraps;
-    std::vector<WrapObject> posedWraps;
-    for (const WrapObject& w : anatomy.wraps)
-        posedWraps.push_back(posedWrap(w, worldFromBone.at(w.bone)));
+    // Only the wraps this curve uses are posed.
+    std::vector<WrapObject> pendingWraps;
     for (const PathElement& e : curve.path) {
         if (e.isWrap) {
-            pendingWraps.push_back(&posedWraps.at(size_t(e.wrap)));
+            const WrapObject& w = anatomy.wraps.at(size_t(e.wrap));
+            pendingWraps.push_back(posedWrap(w, worldFromBone.at(size_t(w.bone))));
             continue;
         }
         const Vec3 p = worldFromBone.at(size_t(e.bone)) * e.position;
-        for (const WrapObject* w : pendingWraps) {
+        for (const WrapObject& w : pendingWraps) {
             if (guide.empty()) break;
-            for (const Vec3& q : wrapPath(*w, guide.back(), p, 2.0 * options.stepMm))
+            for (const Vec3& q : wrapPath(w, guide.back(), p, 2.0 * options.stepMm))
                 guide.push_back(q);
         }
         pendingWraps.clear();

@@ -18,10 +18,6 @@ constexpr double kThumbExtensorRadiusMm = 1.0;
 constexpr double kAplRadiusMm = 1.3;
 constexpr double kForearmReachMm = 55.0; // how far up the forearm the extrinsic tendons start
 
-std::vector<std::pair<double, double>> spindle(double maxMm, double endMm) {
-    return {{0.0, endMm}, {0.25, 0.85 * maxMm}, {0.5, maxMm}, {0.75, 0.85 * maxMm}, {1.0, endMm}};
-}
-
 struct Ray {
     int mc = -1, pp = -1, mp = -1, dp = -1; // thumb: mp = -1
 };
@@ -165,7 +161,7 @@ AnatomyCurve muscle(const std::string& name, double maxMm, double endMm,
     AnatomyCurve c;
     c.name = name;
     c.kind = CurveKind::Muscle;
-    c.radiusProfile = spindle(maxMm, endMm);
+    c.radiusProfile = spindleProfile(maxMm, endMm);
     c.path = std::move(path);
     return c;
 }
@@ -213,20 +209,21 @@ AnatomyDescription buildDefaultAnatomy(const Rig& rig) {
         }
     }
     reach = std::min(kForearmReachMm, std::max(10.0, reach - 5.0));
+    // Tendons spread across the wrist like the rays they go to: a ray's radial offset (mm).
+    auto sideOf = [&](int digit) { return (at.centroid(rays[digit].mc) - wrist).dot(hand.radial); };
     auto forearmPoint = [&](int digit, double palmarMm) {
-        // Spread across the wrist like the rays they go to.
-        const double side = (at.centroid(rays[digit].mc) - wrist).dot(hand.radial);
+        const double side = sideOf(digit);
         return at.fixedTo(forearm, wrist - reach * hand.distal + palmarMm * hand.palmar +
                                        0.5 * side * hand.radial);
     };
     auto tunnelPoint = [&](int digit, double palmarExtraMm) {
         // Carpal tunnel: palmar to the capitate, under the flexor retinaculum.
-        const double side = (at.centroid(rays[digit].mc) - wrist).dot(hand.radial);
+        const double side = sideOf(digit);
         return at.fixedTo(capitate, at.onBone(capitate, 0.5, at.palmar(), 3.0 + palmarExtraMm) +
                                         0.6 * side * hand.radial);
     };
     auto dorsalWristPoint = [&](int digit) {
-        const double side = (at.centroid(rays[digit].mc) - wrist).dot(hand.radial);
+        const double side = sideOf(digit);
         return at.fixedTo(capitate, at.onBone(capitate, 0.5, at.dorsal(), 2.0 + kExtensorRadiusMm) +
                                         0.7 * side * hand.radial);
     };

@@ -12,6 +12,10 @@ const char* wrapTypeName(WrapType type) {
     return type == WrapType::Sphere ? "sphere" : "cylinder";
 }
 
+std::vector<std::pair<double, double>> spindleProfile(double maxMm, double endMm) {
+    return {{0.0, endMm}, {0.25, 0.85 * maxMm}, {0.5, maxMm}, {0.75, 0.85 * maxMm}, {1.0, endMm}};
+}
+
 double AnatomyCurve::radiusAt(double t) const {
     if (kind == CurveKind::Tendon || radiusProfile.empty()) return radiusMm;
     t = std::clamp(t, 0.0, 1.0);

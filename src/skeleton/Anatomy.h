@@ -65,6 +65,10 @@ struct AnatomyCurve {
     double radiusAt(double t) const;
 };
 
+/// @brief The spindle radius profile (mm) both built-in and imported muscles use: endMm at the
+/// ends, maxMm at the middle, 0.85 maxMm at t = 0.25 and 0.75.
+std::vector<std::pair<double, double>> spindleProfile(double maxMm, double endMm);
+
 struct AnatomyDescription {
     std::string source;
     std::vector<WrapObject> wraps;
