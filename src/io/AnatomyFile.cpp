@@ -21,6 +21,17 @@ struct Form {
 constexpr Form kDescription{"pos_mm", "center_mm", "axis", "side", false};
 constexpr Form kBound{"pos_bone_mm", "center_bone_mm", "axis_bone", "side_bone", true};
 
+// Sizes beyond these are not a hand in mm; refused before they reach the sampler.
+constexpr double kMaxCurveRadiusMm = 50.0;
+constexpr double kMaxWrapSizeMm = 1000.0;
+constexpr double kMaxCoordinateMm = 1e6;
+
+Vec3 position(const JsonCursor& c) {
+    const Vec3 p = c.vec3();
+    if (p.cwiseAbs().maxCoeff() > kMaxCoordinateMm) c.fail("coordinate beyond 1e6 mm");
+    return p;
+}
+
 json formToJson(const std::vector<WrapObject>& wraps, const std::vector<AnatomyCurve>& curves,
                 const std::string& source, const Form& form) {
     json doc;
@@ -101,15 +112,17 @@ AnatomyDescription formFromJson(const json& doc, const std::string& file, const 
                 w.type = WrapType::Cylinder;
             else
                 jw["type"].fail("unknown wrap type '" + type + "' (sphere, cylinder)");
-            w.center = jw[form.center].vec3();
+            w.center = position(jw[form.center]);
             w.radiusMm = jw["radius_mm"].number();
-            if (!(w.radiusMm > 0)) jw["radius_mm"].fail("must be > 0");
+            if (!(w.radiusMm > 0) || w.radiusMm > kMaxWrapSizeMm)
+                jw["radius_mm"].fail("must be in (0, 1000] mm");
             if (w.type == WrapType::Cylinder) {
                 w.axis = jw[form.axis].vec3();
                 if (!(w.axis.norm() > 1e-9)) jw[form.axis].fail("must not be zero");
                 w.axis.normalize();
                 w.halfLengthMm = jw["half_length_mm"].number();
-                if (!(w.halfLengthMm > 0)) jw["half_length_mm"].fail("must be > 0");
+                if (!(w.halfLengthMm > 0) || w.halfLengthMm > kMaxWrapSizeMm)
+                    jw["half_length_mm"].fail("must be in (0, 1000] mm");
             }
             if (jw.has(form.side)) {
                 w.side = jw[form.side].vec3();
@@ -131,7 +144,8 @@ AnatomyDescription formFromJson(const json& doc, const std::string& file, const 
             if (kind == CurveKind::Tendon) {
                 jc.allowOnly({"name", "radius_mm", "path", "rest_length_mm"});
                 c.radiusMm = jc["radius_mm"].number();
-                if (!(c.radiusMm > 0)) jc["radius_mm"].fail("must be > 0");
+                if (!(c.radiusMm > 0) || c.radiusMm > kMaxCurveRadiusMm)
+                    jc["radius_mm"].fail("must be in (0, 50] mm");
             } else {
                 jc.allowOnly({"name", "radius_profile_mm", "path", "rest_length_mm"});
                 const JsonCursor prof = jc["radius_profile_mm"];
@@ -139,7 +153,8 @@ AnatomyDescription formFromJson(const json& doc, const std::string& file, const 
                     const std::vector<double> tr = prof[k].numbers();
                     if (tr.size() != 2) prof[k].fail("expected [t, radius_mm]");
                     if (tr[0] < 0 || tr[0] > 1) prof[k].fail("t must be in [0, 1]");
-                    if (!(tr[1] > 0)) prof[k].fail("radius must be > 0");
+                    if (!(tr[1] > 0) || tr[1] > kMaxCurveRadiusMm)
+                        prof[k].fail("radius must be in (0, 50] mm");
                     if (k > 0 && !(tr[0] > c.radiusProfile.back().first))
                         prof[k].fail("t values must increase");
                     c.radiusProfile.emplace_back(tr[0], tr[1]);
@@ -160,7 +175,7 @@ AnatomyDescription formFromJson(const json& doc, const std::string& file, const 
                 } else {
                     je.allowOnly({"bone", form.position, "pulley", "site"});
                     e.boneName = je["bone"].string();
-                    e.position = je[form.position].vec3();
+                    e.position = position(je[form.position]);
                     if (je.has("pulley")) e.pulley = je["pulley"].string();
                     if (je.has("site")) e.site = je["site"].string();
                 }
@@ -236,6 +251,9 @@ Anatomy boundAnatomyFromJson(const json& doc, const Rig& rig, const std::string&
             if (e.bone < 0) jc["path"][k]["bone"].fail("unknown bone '" + e.boneName + "'");
         }
         if (points < 2) jc["path"].fail("needs at least two control points");
+        if (c.path.front().isWrap || c.path.back().isWrap)
+            jc["path"].fail("a path cannot start or end with a wrap");
+        if (!(c.restLengthMm > 0)) jc["rest_length_mm"].fail("must be > 0");
     }
     return out;
 }

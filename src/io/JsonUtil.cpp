@@ -1,5 +1,6 @@
 #include "io/JsonUtil.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
@@ -14,11 +15,20 @@ nlohmann::json readJsonFile(const std::string& path) {
         // e.byte is the position of the problem; the library's text names it too.
         std::string what = e.what();
         const auto pos = what.find("] ");
-        throw Error(path + ": not valid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
+        throw Error(
+            path + ": not valid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
+    } catch (const nlohmann::json::exception& e) {
+        // e.g. out_of_range 406 for a number too large for a double ("1e999").
+        std::string what = e.what();
+        const auto pos = what.find("] ");
+        throw Error(
+            path + ": not valid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
     }
 }
 
-static const char* typeName(const nlohmann::json& j) { return j.type_name(); }
+static const char* typeName(const nlohmann::json& j) {
+    return j.type_name();
+}
 
 JsonCursor JsonCursor::operator[](const std::string& key) const {
     requireObject();
@@ -44,13 +54,22 @@ double JsonCursor::number() const {
     return v;
 }
 
+long long JsonCursor::integer(long long lo, long long hi) const {
+    const double v = number();
+    if (v != std::floor(v) || v < double(lo) || v > double(hi))
+        fail("expected a whole number in " + std::to_string(lo) + ".." + std::to_string(hi) +
+             ", got " + value_->dump());
+    return (long long)v;
+}
+
 std::string JsonCursor::string() const {
     if (!value_->is_string()) fail(std::string("expected a string, got ") + typeName(*value_));
     return value_->get<std::string>();
 }
 
 bool JsonCursor::boolean() const {
-    if (!value_->is_boolean()) fail(std::string("expected true or false, got ") + typeName(*value_));
+    if (!value_->is_boolean())
+        fail(std::string("expected true or false, got ") + typeName(*value_));
     return value_->get<bool>();
 }
 
@@ -61,13 +80,15 @@ Vec3 JsonCursor::vec3() const {
 
 std::vector<double> JsonCursor::numbers() const {
     std::vector<double> out(size());
-    for (size_t i = 0; i < out.size(); ++i) out[i] = (*this)[i].number();
+    for (size_t i = 0; i < out.size(); ++i)
+        out[i] = (*this)[i].number();
     return out;
 }
 
 std::vector<Vec3> JsonCursor::vec3s() const {
     std::vector<Vec3> out(size());
-    for (size_t i = 0; i < out.size(); ++i) out[i] = (*this)[i].vec3();
+    for (size_t i = 0; i < out.size(); ++i)
+        out[i] = (*this)[i].vec3();
     return out;
 }
 

@@ -32,6 +32,8 @@ class JsonCursor {
     bool isNull() const { return value_->is_null(); }
 
     double number() const;       ///< finite number
+    /// Whole number in [lo, hi] (fails on fractions and on values outside the range).
+    long long integer(long long lo, long long hi) const;
     std::string string() const;
     bool boolean() const;
     Vec3 vec3() const;           ///< [x, y, z] of finite numbers

@@ -67,6 +67,9 @@ AnatomyDescription readMyoHandTendons(const std::string& path, const std::string
             jw["type"].fail("unknown wrap type '" + type + "' (sphere, cylinder)");
         }
         w.radiusMm = size[0];
+        if (!(w.radiusMm > 0)) jw["size_mm"][0].fail("radius must be > 0");
+        if (w.type == WrapType::Cylinder && !(w.halfLengthMm > 0))
+            jw["size_mm"][1].fail("half length must be > 0");
         w.center = jw["center_mm"].vec3();
         const std::vector<double> q = jw["quat_wxyz"].numbers();
         if (q.size() != 4) jw["quat_wxyz"].fail("expected [w, x, y, z]");

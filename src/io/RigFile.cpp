@@ -10,6 +10,8 @@ using nlohmann::json;
 
 namespace {
 
+constexpr double kMaxExtentMm = 1000.0;
+
 BoneKind kindFromName(const JsonCursor& c) {
     const std::string s = c.string();
     for (BoneKind k :
@@ -100,7 +102,7 @@ Rig rigFromJson(const json& doc, const std::string& file) {
         b.name = jb["name"].string();
         parentNames.push_back(jb["parent"].isNull() ? "" : jb["parent"].string());
         b.kind = kindFromName(jb["kind"]);
-        b.digit = int(jb["digit"].number());
+        b.digit = int(jb["digit"].integer(0, 5));
         b.joint = jb["joint"].isNull() ? "" : jb["joint"].string();
         b.rotationCenterMm = jb["rotation_center_mm"].vec3();
         b.rotationCenterThreeVertexMm = jb["rotation_center_three_vertex_mm"].vec3();
@@ -117,9 +119,14 @@ Rig rigFromJson(const json& doc, const std::string& file) {
         b.lengthMm = jb["length_mm"].number();
         b.boundsBone.lo = jb["bounds_bone_mm"]["lo"].vec3();
         b.boundsBone.hi = jb["bounds_bone_mm"]["hi"].vec3();
+        if ((b.boundsBone.hi - b.boundsBone.lo).minCoeff() < 0)
+            jb["bounds_bone_mm"].fail("lo must not exceed hi");
+        if ((b.boundsBone.hi - b.boundsBone.lo).maxCoeff() > kMaxExtentMm)
+            jb["bounds_bone_mm"].fail("a bone larger than 1 m: not a hand in mm");
+        if (!(b.lengthMm >= 0)) jb["length_mm"].fail("must be >= 0");
         const JsonCursor fit = jb["fit"];
-        b.fit.centres = size_t(fit["centres"].number());
-        b.fit.vertices = size_t(fit["vertices"].number());
+        b.fit.centres = size_t(fit["centres"].integer(0, 1LL << 40));
+        b.fit.vertices = size_t(fit["vertices"].integer(0, 1LL << 40));
         b.fit.meanErrorMm = fit["mean_error_mm"].number();
         b.fit.p95ErrorMm = fit["p95_error_mm"].number();
         b.fit.maxErrorMm = fit["max_error_mm"].number();
@@ -133,6 +140,11 @@ Rig rigFromJson(const json& doc, const std::string& file) {
             h.fail(e.what());
         }
         if (b.hrbf.size() < 4) h["centres"].fail("an HRBF needs at least 4 centres");
+        for (const RigBone& other : rig.bones) {
+            if (other.name == b.name) jb["name"].fail("a second bone named '" + b.name + "'");
+            if (!b.joint.empty() && other.joint == b.joint)
+                jb["joint"].fail("joint '" + b.joint + "' also moves bone '" + other.name + "'");
+        }
         rig.bones.push_back(std::move(b));
     }
     rig.root = -1;

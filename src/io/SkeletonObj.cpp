@@ -23,12 +23,22 @@ std::string where(const std::string& path, size_t line) {
     return path + ":" + std::to_string(line) + ": ";
 }
 
+/// Coordinates beyond this (mm) are not a hand: refused before they overflow grids or hashes.
+constexpr double kMaxCoordinateMm = 1e6;
+
 double parseFinite(const std::string& token, const std::string& path, size_t line) {
     char* end = nullptr;
     const double v = std::strtod(token.c_str(), &end);
     if (token.empty() || end != token.c_str() + token.size())
         throw Error(where(path, line) + "bad number '" + token + "'");
     if (!std::isfinite(v)) throw Error(where(path, line) + "number is not finite: '" + token + "'");
+    return v;
+}
+
+double parseCoordinate(const std::string& token, const std::string& path, size_t line) {
+    const double v = parseFinite(token, path, line);
+    if (std::abs(v) > kMaxCoordinateMm)
+        throw Error(where(path, line) + "coordinate " + token + " is beyond 1e6 mm (not a hand in mm)");
     return v;
 }
 
@@ -65,6 +75,7 @@ std::vector<NamedMesh> readSkeletonObj(const std::string& path) {
     std::string lineText;
     size_t lineNo = 0;
     bool anyNormalsMissing = false;
+    std::map<std::string, size_t> declaredAt; // group name -> line of its first 'o'/'g'
     while (std::getline(in, lineText)) {
         ++lineNo;
         if (!lineText.empty() && lineText.back() == '\r') lineText.pop_back();
@@ -75,8 +86,8 @@ std::vector<NamedMesh> readSkeletonObj(const std::string& path) {
             std::string a, b, c;
             if (!(ls >> a >> b >> c))
                 throw Error(where(path, lineNo) + "'" + tag + "' needs three numbers");
-            Vec3 p(parseFinite(a, path, lineNo), parseFinite(b, path, lineNo),
-                   parseFinite(c, path, lineNo));
+            Vec3 p(parseCoordinate(a, path, lineNo), parseCoordinate(b, path, lineNo),
+                   parseCoordinate(c, path, lineNo));
             (tag == "v" ? positions : normals).push_back(p);
         } else if (tag == "o" || tag == "g") {
             std::string name;
@@ -84,6 +95,7 @@ std::vector<NamedMesh> readSkeletonObj(const std::string& path) {
             while (!name.empty() && std::isspace((unsigned char)name.back())) name.pop_back();
             if (name.empty()) throw Error(where(path, lineNo) + "'" + tag + "' without a name");
             group = name;
+            declaredAt.emplace(name, lineNo);
         } else if (tag == "f") {
             std::vector<std::pair<size_t, long long>> corners;
             std::string tok;
@@ -127,6 +139,10 @@ std::vector<NamedMesh> readSkeletonObj(const std::string& path) {
         // vt, s, usemtl, mtllib and the like carry nothing we need.
     }
     if (bones.empty()) throw Error(path + ": no faces found (expected one group per bone)");
+    for (const auto& [name, line] : declaredAt)
+        if (!boneByName.count(name))
+            throw Error(where(path, line) + "group '" + name +
+                        "' has no faces (every group is a bone)");
     std::vector<NamedMesh> out;
     for (BoneBuilder& b : bones) {
         bool haveAll = !anyNormalsMissing;
@@ -142,7 +158,17 @@ std::vector<NamedMesh> readSkeletonObj(const std::string& path) {
                 b.mesh.normals[i] = n / len;
             }
         }
-        if (!haveAll) b.mesh.normals = areaWeightedNormals(b.mesh);
+        if (!haveAll) {
+            b.mesh.normals = areaWeightedNormals(b.mesh);
+        } else {
+            // Where the winding is consistent, a file normal pointing into the bone (a broken
+            // export) is replaced by the outward area-weighted one at that vertex.
+            if (meshTopology(b.mesh).misorientedEdges == 0) {
+                const std::vector<Vec3> outward = areaWeightedNormals(b.mesh);
+                for (size_t i = 0; i < outward.size(); ++i)
+                    if (b.mesh.normals[i].dot(outward[i]) < 0) b.mesh.normals[i] = outward[i];
+            }
+        }
         out.push_back({b.name, std::move(b.mesh)});
     }
     return out;
@@ -208,6 +234,10 @@ TriangleMesh readStl(const std::string& path) {
                 if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2]))
                     throw Error(path + ": triangle " + std::to_string(t) +
                                 ": coordinate is not finite");
+                if (std::max({std::abs(xyz[0]), std::abs(xyz[1]), std::abs(xyz[2])}) >
+                    kMaxCoordinateMm)
+                    throw Error(path + ": triangle " + std::to_string(t) +
+                                ": coordinate beyond 1e6 mm (not a hand in mm)");
                 tri[c] = addCorner(Vec3(xyz[0], xyz[1], xyz[2]));
             }
             mesh.triangles.push_back(tri);
@@ -228,9 +258,9 @@ TriangleMesh readStl(const std::string& path) {
                 std::string a, b, c;
                 if (!(ls >> a >> b >> c))
                     throw Error(where(path, lineNo) + "'vertex' needs three numbers");
-                facet.push_back(addCorner(Vec3(parseFinite(a, path, lineNo),
-                                               parseFinite(b, path, lineNo),
-                                               parseFinite(c, path, lineNo))));
+                facet.push_back(addCorner(Vec3(parseCoordinate(a, path, lineNo),
+                                               parseCoordinate(b, path, lineNo),
+                                               parseCoordinate(c, path, lineNo))));
             } else if (tag == "endloop") {
                 if (facet.size() != 3)
                     throw Error(where(path, lineNo) + "facet with " +
@@ -287,7 +317,9 @@ void weldVertices(TriangleMesh& mesh, double toleranceMm) {
     const bool haveNormals = mesh.normals.size() == mesh.vertices.size();
     for (size_t i = 0; i < mesh.vertices.size(); ++i) {
         const Vec3& p = mesh.vertices[i];
-        const Eigen::Vector3i c = (p / cell).array().floor().cast<int>();
+        // Cells wrap around in the 21-bit key; clamping first keeps the cast defined.
+        const Eigen::Vector3i c =
+            (p / cell).array().floor().max(-1e9).min(1e9).cast<int>();
         long found = -1;
         for (int dx = -1; dx <= 1 && found < 0; ++dx)
             for (int dy = -1; dy <= 1 && found < 0; ++dy)

@@ -22,7 +22,14 @@ struct VdbMetadata {
 void writeVdbFile(const openvdb::GridPtrVec& grids, const VdbMetadata& metadata,
                   const std::string& path, bool halfFloat = false);
 
-/// @brief All grids of a .vdb file. Missing or corrupt files give "PATH: ..." as handvdb::Error.
+/// @brief Checks, before OpenVDB reads it, that the file is a .vdb whose header, metadata and
+/// grid table lie within the file and whose every grid ends within it: truncated or cut files
+/// (which OpenVDB may take minutes to reject, or read as a file without grids) give one line,
+/// "PATH: truncated or corrupt .vdb file (...)". Files without grid offsets are left to OpenVDB.
+void checkVdbFile(const std::string& path);
+
+/// @brief All grids of a .vdb file (checkVdbFile first). Missing or corrupt files give "PATH: ..."
+/// as handvdb::Error.
 openvdb::GridPtrVec readVdbFile(const std::string& path, VdbMetadata* metadataOut = nullptr);
 
 /// @brief The named float grid of a file; the error lists the grids present when absent.

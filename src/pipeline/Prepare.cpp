@@ -1,5 +1,6 @@
 #include "pipeline/Prepare.h"
 
+#include "core/Error.h"
 #include "io/AnatomyFile.h"
 #include "io/MyoHandTendons.h"
 #include "io/SkeletonObj.h"
@@ -13,7 +14,17 @@ PreparedRig prepareRig(const PrepareOptions& options) {
     PreparedRig out;
     const auto bones =
         options.skeleton == "builtin" ? buildDefaultHandSkeleton() : readSkeleton(options.skeleton);
-    out.rig = buildRig(bones, options.rig);
+    try {
+        out.rig = buildRig(bones, options.rig);
+    } catch (const Error& e) {
+        // buildRig speaks of "skeleton: ..."; name the file instead (one line, docs/errors.md).
+        std::string what = e.what();
+        const std::string generic = "skeleton: ";
+        if (what.rfind(generic, 0) == 0) what.erase(0, generic.size());
+        throw Error(
+            (options.skeleton == "builtin" ? std::string("built-in skeleton") : options.skeleton) +
+            ": " + what);
+    }
     out.rig.source = options.skeleton;
     std::string from = options.anatomy;
     if (!options.myohandTendons.empty()) {

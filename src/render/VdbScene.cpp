@@ -1,5 +1,7 @@
 #include "render/VdbScene.h"
 
+#include "io/VdbFile.h"
+
 #include "core/Error.h"
 #include "polygonize/MarchingTetrahedra.h"
 
@@ -17,6 +19,7 @@ RenderScene loadVdbScene(const std::string& path, const std::vector<std::string>
     if (!(skinOpacity >= 0.0 && skinOpacity <= 1.0))
         throw Error("skin opacity must be in [0, 1], got " + std::to_string(skinOpacity));
     if (!std::filesystem::exists(path)) throw Error(path + ": no such file");
+    checkVdbFile(path);
     openvdb::initialize();
     openvdb::io::File file(path);
     std::vector<std::string> present;

@@ -348,7 +348,11 @@ Rig buildRig(const std::vector<NamedMesh>& bones, const RigOptions& options) {
             localNormals.push_back(b.restAxes.transpose() * bones[i].mesh.normals[v]);
             b.boundsBone.expand(local.back());
         }
-        b.hrbf = fitHrbfToSurface(local, localNormals, options.hrbf, &b.fit);
+        try {
+            b.hrbf = fitHrbfToSurface(local, localNormals, options.hrbf, &b.fit);
+        } catch (const Error& e) {
+            throw Error("skeleton: bone '" + b.name + "': " + e.what());
+        }
     });
     return rig;
 }

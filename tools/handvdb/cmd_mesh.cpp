@@ -4,6 +4,7 @@
 #include "core/Error.h"
 #include "core/OrganColors.h"
 #include "io/MeshWriter.h"
+#include "io/VdbFile.h"
 #include "polygonize/MarchingTetrahedra.h"
 
 #include <openvdb/openvdb.h>
@@ -36,6 +37,7 @@ std::string fileStem(const std::string& name, size_t index) {
 std::vector<openvdb::FloatGrid::Ptr> readLevelSets(const MeshArgs& args) {
     if (!std::filesystem::is_regular_file(args.input))
         throw Error(args.input + ": no such file");
+    checkVdbFile(args.input);
     openvdb::GridPtrVecPtr grids;
     std::vector<std::string> names;
     try {
