@@ -10,6 +10,8 @@ endif()
 
 option(HANDVDB_NATIVE "Optimise for the build machine's CPU (AVX2 + FMA, x86-64-v3)" ON)
 option(HANDVDB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HANDVDB_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only, see docs/errors.md)" OFF)
+option(HANDVDB_BENCH "Build handvdb-bench" ON)
 
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
@@ -26,8 +28,14 @@ if(HANDVDB_NATIVE)
   add_compile_options(-march=x86-64-v3) # AVX2 + FMA
 endif()
 if(HANDVDB_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # Any UB report fails the run (no recovery); docs/errors.md lists the suppressions.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    # Third-party header code left uninstrumented, each entry with its reason.
+    add_compile_options(-fsanitize-ignorelist=${CMAKE_SOURCE_DIR}/tests/sanitizers/ignorelist.txt)
+  endif()
 endif()
 
 # The library: one folder per module under src/, globbed so that a new concept is a new file pair.
@@ -43,9 +51,11 @@ file(GLOB HANDVDB_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/handvd
 add_executable(handvdb ${HANDVDB_CLI_SOURCES})
 target_link_libraries(handvdb PRIVATE handvdb_lib CLI11::CLI11)
 
-file(GLOB HANDVDB_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/bench/*.cpp)
-add_executable(handvdb-bench ${HANDVDB_BENCH_SOURCES})
-target_link_libraries(handvdb-bench PRIVATE handvdb_lib CLI11::CLI11)
+if(HANDVDB_BENCH)
+  file(GLOB HANDVDB_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/bench/*.cpp)
+  add_executable(handvdb-bench ${HANDVDB_BENCH_SOURCES})
+  target_link_libraries(handvdb-bench PRIVATE handvdb_lib CLI11::CLI11)
+endif()
 
 enable_testing()
 file(GLOB HANDVDB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
@@ -58,3 +68,7 @@ target_compile_definitions(handvdb_tests PRIVATE
 add_dependencies(handvdb_tests handvdb)
 include(GoogleTest)
 gtest_discover_tests(handvdb_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
+if(HANDVDB_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

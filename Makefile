@@ -3,8 +3,17 @@ MAKEFLAGS += --no-print-directory
 BUILD ?= build
 JOBS ?= $(shell nproc)
 OUT ?= demo-out
+# The sanitizer build (clang, AddressSanitizer + UBSan) that also holds the fuzz targets.
+ASAN_BUILD ?= build-asan
+FUZZ_SECONDS ?= 30
+# Sanitizer runtime options for the suite and the fuzzers (docs/errors.md).
+SAN_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=0 \
+          LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizers/lsan.supp:print_suppressions=0 \
+          UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+          HANDVDB_SANITIZED=1
 
-.PHONY: all deps configure build test demo bench clean format
+.PHONY: all deps configure build test test-fast configure-asan build-asan test-asan fuzz demo \
+        bench clean format
 
 all: build
 
@@ -17,8 +26,26 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD) -j$(JOBS)
 
-test: build
+# What CI runs: the suite in Release, the whole suite again under ASan + UBSan, then the fuzzers.
+test: test-fast test-asan fuzz
+
+# The Release suite only (for developers).
+test-fast: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
+
+configure-asan: deps
+	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ \
+	  -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" -DHANDVDB_SANITIZE=ON -DHANDVDB_FUZZ=ON \
+	  -DHANDVDB_BENCH=OFF >/dev/null
+
+build-asan: configure-asan
+	@cmake --build $(ASAN_BUILD) -j$(JOBS)
+
+test-asan: build-asan
+	cd $(ASAN_BUILD) && $(SAN_ENV) ctest --output-on-failure -j$(JOBS)
+
+fuzz: build-asan
+	@$(SAN_ENV) bash tests/fuzz/run.sh $(ASAN_BUILD) $(FUZZ_SECONDS) $(JOBS)
 
 demo: build
 	$(BUILD)/handvdb demo --out-dir $(OUT)
@@ -30,4 +57,4 @@ format:
 	clang-format -i $$(git ls-files '*.h' '*.cpp')
 
 clean:
-	rm -rf $(BUILD)
+	rm -rf $(BUILD) $(ASAN_BUILD)

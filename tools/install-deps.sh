@@ -5,7 +5,9 @@ set -euo pipefail
 packages=(cmake g++ make pkg-config
           libopenvdb-dev libboost-iostreams-dev libtbb-dev libeigen3-dev libembree-dev
           libgtest-dev nlohmann-json3-dev libcli11-dev libpng-dev
-          blender "$@") # blender: the test that imports our .vdb sequences (tests/test_blender.cpp)
+          blender        # the test that imports our .vdb sequences (tests/test_blender.cpp)
+          clang libclang-rt-14-dev # the ASan/UBSan build and the libFuzzer targets (docs/errors.md)
+          "$@")
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
