@@ -1,6 +1,7 @@
 #include "io/RigFile.h"
 
 #include "io/AnatomyFile.h"
+#include "io/SkinLayoutJson.h"
 #include "io/AtomicFile.h"
 #include "io/JsonUtil.h"
 
@@ -76,6 +77,7 @@ json rigToJson(const Rig& rig) {
     }
     doc["bones"] = bones;
     if (!rig.anatomy.empty()) doc["anatomy"] = boundAnatomyToJson(rig.anatomy, rig);
+    if (!rig.skin.empty()) doc["skin"] = skinLayoutToJson(rig.skin, rig);
     return doc;
 }
 
@@ -150,6 +152,7 @@ Rig rigFromJson(const json& doc, const std::string& file) {
     if (rig.root < 0) bones.fail("no root bone (parent null)");
     if (top.has("anatomy"))
         rig.anatomy = boundAnatomyFromJson(doc.at("anatomy"), rig, file + ": anatomy");
+    if (top.has("skin")) rig.skin = skinLayoutFromJson(doc.at("skin"), rig, file);
     // Parents must form a tree: walking up from any bone reaches the root.
     for (size_t i = 0; i < rig.bones.size(); ++i) {
         int a = int(i);

@@ -43,7 +43,8 @@ double frameMarginMm(const FrameOptions& options) {
     return std::max(4.0, (options.halfWidthVoxels + 1) * options.voxelSizeMm);
 }
 
-FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& options) {
+FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& options,
+                        SkinFitCache* skinCache) {
     if (!(options.voxelSizeMm > 0) || !std::isfinite(options.voxelSizeMm))
         throw Error("--voxel must be a positive number of mm, got " +
                     std::to_string(options.voxelSizeMm));
@@ -64,13 +65,16 @@ FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& op
     NarrowBandOptions nb;
     nb.voxelSizeMm = options.voxelSizeMm;
     nb.halfWidthVoxels = options.halfWidthVoxels;
-    for (const auto& [name, field] : organFields(rig, pose, frameMarginMm(options))) {
+    // The skin's time includes placing its points and fitting its regions.
+    const auto organs = organFields(rig, pose, frameMarginMm(options), skinCache, &frame.skin);
+    for (const auto& [name, field] : organs) {
         const auto t0 = std::chrono::steady_clock::now();
         OrganSampling sampling{name, {}, 0};
         frame.grids.push_back(
             sampleNarrowBand(field, field.surfacePoints(), name, nb, &sampling.stats));
         sampling.seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() +
+            (name == "skin" ? frame.skin.placeSeconds + frame.skin.fitSeconds : 0.0);
         frame.organs.push_back(sampling);
     }
     return frame;

@@ -5,6 +5,7 @@
 
 #include "io/RigFile.h"
 #include "skeleton/Pose.h"
+#include "skin/SkinField.h"
 #include "volume/NarrowBandSampler.h"
 
 #include <openvdb/openvdb.h>
@@ -28,7 +29,8 @@ struct OrganSampling {
 struct FrameResult {
     openvdb::GridPtrVec grids; ///< one FloatGrid level set per organ
     std::vector<OrganSampling> organs;
-    nlohmann::json pose;       ///< the pose as given
+    SkinFrameStats skin; ///< the skin's control points and fits (when the rig has a skin)
+    nlohmann::json pose; ///< the pose as given
     double voxelSizeMm = 0;
 };
 
@@ -41,8 +43,11 @@ double estimateFrameBytes(const Rig& rig, const FrameOptions& options);
 double frameMarginMm(const FrameOptions& options);
 
 /// @brief Samples every organ of the rig in the pose. Refuses (handvdb::Error, before allocating)
-/// voxel sizes whose estimate exceeds the machine's available memory.
-FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& options);
+/// voxel sizes whose estimate exceeds the machine's available memory. skinCache (optional, kept
+/// across the frames of a sequence) lets skin regions that moved rigidly skip their solve; the
+/// result is the same with or without it.
+FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& options,
+                        SkinFitCache* skinCache = nullptr);
 
 /// @brief Writes the frame's grids and metadata (units, voxel size, pose) to a .vdb atomically.
 void writeFrameVdb(const FrameResult& frame, const std::string& path, bool halfFloat = false);

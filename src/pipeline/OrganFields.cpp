@@ -15,10 +15,9 @@ namespace {
 constexpr double kCurveBlendMm = 1.5;
 } // namespace
 
-std::vector<std::pair<std::string, OrganField>> organFields(const Rig& rig, const Pose& pose,
-                                                            double marginMm) {
+std::vector<std::pair<std::string, OrganField>>
+internalOrganFields(const Rig& rig, const std::vector<Rigid>& world, double marginMm) {
     std::vector<std::pair<std::string, OrganField>> organs;
-    const std::vector<Rigid> world = worldFromBone(rig, pose);
     const OrganField bones = boneField(rig, world, marginMm);
     organs.emplace_back("bone", bones);
     if (!rig.anatomy.empty()) {
@@ -33,7 +32,26 @@ std::vector<std::pair<std::string, OrganField>> organFields(const Rig& rig, cons
                 organs.emplace_back(name, curveOrgan(name, ofKind, marginMm, kCurveBlendMm));
         }
     }
-    // skin goes here.
+    return organs;
+}
+
+std::vector<std::pair<std::string, OrganField>> organFields(const Rig& rig, const Pose& pose,
+                                                            double marginMm,
+                                                            SkinFitCache* skinCache,
+                                                            SkinFrameStats* skinStats) {
+    const std::vector<Rigid> world = worldFromBone(rig, pose);
+    std::vector<std::pair<std::string, OrganField>> organs =
+        internalOrganFields(rig, world, marginMm);
+    if (!rig.skin.empty()) {
+        // The skin is laid over everything inside it.
+        // ... seen from farther out than the sampler's band: the organs again, wider bounds.
+        std::vector<OrganField> inside;
+        for (const auto& o : internalOrganFields(rig, world, skinInternalMarginMm(marginMm)))
+            inside.push_back(o.second);
+        auto internal = std::make_shared<const InternalField>(std::move(inside));
+        organs.emplace_back("skin", skinField(rig, world, internal, internal->organs().front(),
+                                              marginMm, skinCache, skinStats));
+    }
     return organs;
 }
 

@@ -2,10 +2,11 @@
 /// @file OrganFields.h
 /// @brief Every organ function a rig has, for one pose: the one place where organs are listed, so
 /// that the renderer, the validator and (later) the sampler see the same set. World mm, negative
-/// inside: bone, then tendon and muscle when the rig has an anatomy; skin is added here.
+/// inside: bone, then tendon and muscle when the rig has an anatomy, then skin when it has one.
 
 #include "field/Field.h"
 #include "skeleton/Pose.h"
+#include "skin/SkinField.h"
 
 #include <string>
 #include <utility>
@@ -13,12 +14,20 @@
 
 namespace handvdb {
 
+/// @brief The internal structure of rig posed by worldFromBone: bone, then tendon and muscle
+/// when the rig has an anatomy (the curves follow their bones and are pushed out of them).
+std::vector<std::pair<std::string, OrganField>>
+internalOrganFields(const Rig& rig, const std::vector<Rigid>& worldFromBone, double marginMm);
+
 /// @brief The organs of rig in pose, in drawing order (bone, then tendon, muscle, skin as they
 /// come), each as (name, field). marginMm dilates the primitives' bounds beyond their surface
 /// (the sampler needs it to cover its narrow band; the renderer only needs it > 0). The fields
-/// point into rig, which must outlive them.
+/// point into rig, which must outlive them. skinCache (optional, kept across frames) lets the
+/// skin reuse the fits of regions that moved rigidly; skinStats receives the skin's figures.
 std::vector<std::pair<std::string, OrganField>> organFields(const Rig& rig, const Pose& pose,
-                                                            double marginMm = 4.0);
+                                                            double marginMm = 4.0,
+                                                            SkinFitCache* skinCache = nullptr,
+                                                            SkinFrameStats* skinStats = nullptr);
 
 /// @brief Keeps the organs named in wanted, in the order given (empty: all of them). A name the
 /// rig has no organ for is a handvdb::Error listing the organs available, prefixed by command

@@ -1,11 +1,14 @@
 #include "pipeline/Prepare.h"
 
+#include "core/Error.h"
 #include "io/AnatomyFile.h"
 #include "io/MyoHandTendons.h"
 #include "io/SkeletonObj.h"
 #include "organs/AnatomyBinding.h"
 #include "organs/DefaultAnatomy.h"
+#include "pipeline/OrganFields.h"
 #include "skeleton/DefaultHand.h"
+#include "skin/SkinBinding.h"
 
 namespace handvdb {
 
@@ -27,6 +30,16 @@ PreparedRig prepareRig(const PrepareOptions& options) {
         out.anatomy = readAnatomyFile(options.anatomy);
     }
     if (!out.anatomy.curves.empty()) out.rig.anatomy = bindAnatomy(out.anatomy, out.rig, from);
+    if (options.skin == "builtin") {
+        const auto organs = internalOrganFields(out.rig, worldFromBone(out.rig, restPose(out.rig)),
+                                                skinInternalMarginMm(4.0));
+        std::vector<OrganField> inside;
+        for (const auto& o : organs)
+            inside.push_back(o.second);
+        out.rig.skin = bindSkin(out.rig, InternalField(inside), organs.front().second);
+    } else if (options.skin != "none") {
+        throw Error("--skin must be builtin or none, got '" + options.skin + "'");
+    }
     return out;
 }
 

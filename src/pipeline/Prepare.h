@@ -1,7 +1,7 @@
 #pragma once
 /// @file Prepare.h
 /// @brief The pre-processing step (paper section 2): a skeleton mesh and an anatomy in, a rig with
-/// its tendons and muscles out (what `handvdb prepare` writes to rig.json).
+/// its tendons, muscles and skin out (what `handvdb prepare` writes to rig.json).
 
 #include "skeleton/Anatomy.h"
 #include "skeleton/Rig.h"
@@ -18,15 +18,19 @@ struct PrepareOptions {
     std::string anatomy = "builtin";
     /// A MyoHand tendons.json to import instead of `anatomy` (empty: unused).
     std::string myohandTendons;
+    /// "builtin" (skin regions and control points placed over the bones and the anatomy,
+    /// docs/skin.md) or "none".
+    std::string skin = "builtin";
     RigOptions rig;
 };
 
 struct PreparedRig {
-    Rig rig;                    ///< with rig.anatomy bound
+    Rig rig;                    ///< with rig.anatomy and rig.skin bound
     AnatomyDescription anatomy; ///< the anatomy as given (world rest pose)
 };
 
-/// @brief Reads the skeleton, rigs it, reads or builds the anatomy and binds it to the rig.
+/// @brief Reads the skeleton, rigs it, reads or builds the anatomy and binds it to the rig, then
+/// places the skin's control points over the rest pose.
 /// Errors are handvdb::Error naming the file and what is wrong.
 PreparedRig prepareRig(const PrepareOptions& options);
 

@@ -13,6 +13,7 @@
 #include "core/TriangleMesh.h"
 #include "field/Hrbf.h"
 #include "skeleton/Anatomy.h"
+#include "skeleton/SkinLayout.h"
 
 #include <string>
 #include <vector>
@@ -62,6 +63,7 @@ struct Rig {
     std::vector<RigBone> bones;
     int root = 0;
     Anatomy anatomy; ///< tendons and muscles fixed to the bones (may be empty)
+    SkinLayout skin; ///< skin regions and control points (may be empty: no skin)
 
     /// Index of the bone with this name, -1 when absent.
     int find(const std::string& name) const;

@@ -16,8 +16,9 @@ void addPrepareCommand(CLI::App& app) {
     };
     auto args = std::make_shared<Args>();
     auto* cmd = app.add_subcommand("prepare", "Rig a skeleton (bone parents, rotation centres, "
-                                              "frames, HRBF shapes) and fix its tendons and "
-                                              "muscles to the bones -> rig.json");
+                                              "frames, HRBF shapes), fix its tendons and "
+                                              "muscles to the bones and place the skin's "
+                                              "control points -> rig.json");
     cmd->add_option(
         "--skeleton", args->prepare.skeleton,
         "skeleton mesh: OBJ with one group per bone, a folder of per-bone STL files, or "
@@ -30,6 +31,10 @@ void addPrepareCommand(CLI::App& app) {
     cmd->add_option("--myohand-tendons", args->prepare.myohandTendons,
                     "import MyoHand's tendons.json instead of --anatomy")
         ->excludes(anatomy);
+    cmd->add_option("--skin", args->prepare.skin,
+                    "skin: 'builtin' (the default: regions and control points over the bones, "
+                    "tendons and muscles, docs/skin.md) or 'none'")
+        ->check(CLI::IsMember({"builtin", "none"}));
     cmd->add_option(
         "--anatomy-out", args->anatomyOut,
         "also write the anatomy used as an anatomy JSON file (world rest pose), to edit");
@@ -55,9 +60,11 @@ void addPrepareCommand(CLI::App& app) {
         for (const AnatomyCurve& c : rig.anatomy.curves)
             ++(c.kind == CurveKind::Tendon ? tendons : muscles);
         std::printf(
-            "%s hand, %zu bones, %zu tendons, %zu muscles, %zu wraps rigged in %.2f s -> %s\n",
+            "%s hand, %zu bones, %zu tendons, %zu muscles, %zu wraps, %zu skin regions with "
+            "%zu control points rigged in %.2f s -> %s\n",
             rig.hand.handedness.c_str(), rig.bones.size(), tendons, muscles,
-            rig.anatomy.wraps.size(), seconds, args->out.c_str());
+            rig.anatomy.wraps.size(), rig.skin.regions.size(), rig.skin.points.size(), seconds,
+            args->out.c_str());
         if (!args->anatomyOut.empty()) std::printf("anatomy -> %s\n", args->anatomyOut.c_str());
     });
 }

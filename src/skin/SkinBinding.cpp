@@ -1,0 +1,149 @@
+#include "skin/SkinBinding.h"
+
+#include "core/Error.h"
+#include "polygonize/MarchingTetrahedra.h"
+#include "skeleton/Pose.h"
+#include "skin/SkinPoints.h"
+#include "skin/SkinRegions.h"
+#include "volume/NarrowBandSampler.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <unordered_map>
+
+namespace handvdb {
+
+namespace {
+
+// Integer cell of p in a grid of cellMm, packed into one key.
+int64_t cellKey(const Vec3& p, double cellMm) {
+    const int64_t x = int64_t(std::floor(p.x() / cellMm)) + (1 << 20);
+    const int64_t y = int64_t(std::floor(p.y() / cellMm)) + (1 << 20);
+    const int64_t z = int64_t(std::floor(p.z() / cellMm)) + (1 << 20);
+    return (x << 42) | (y << 21) | z;
+}
+
+// Greedy Poisson-disk selection in the given order: a point is taken when none taken so far is
+// closer than spacingMm. Returns indices into points.
+std::vector<size_t> poissonDisk(const std::vector<Vec3>& points, double spacingMm) {
+    std::unordered_map<int64_t, std::vector<size_t>> grid;
+    std::vector<size_t> taken;
+    const double s2 = spacingMm * spacingMm;
+    for (size_t i = 0; i < points.size(); ++i) {
+        const Vec3& p = points[i];
+        bool free = true;
+        for (int dx = -1; dx <= 1 && free; ++dx)
+            for (int dy = -1; dy <= 1 && free; ++dy)
+                for (int dz = -1; dz <= 1 && free; ++dz) {
+                    auto it = grid.find(cellKey(p + spacingMm * Vec3(dx, dy, dz), spacingMm));
+                    if (it == grid.end()) continue;
+                    for (size_t j : it->second)
+                        if ((points[j] - p).squaredNorm() < s2) free = false;
+                }
+        if (!free) continue;
+        grid[cellKey(p, spacingMm)].push_back(i);
+        taken.push_back(i);
+    }
+    return taken;
+}
+
+} // namespace
+
+SkinLayout bindSkin(const Rig& rig, const InternalField& restInternal, const OrganField& restBones,
+                    const SkinBindOptions& options) {
+    const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
+    // Points on the internal structure: the vertices of its level set's mesh.
+    auto internal =
+        std::shared_ptr<const InternalField>(&restInternal, [](const InternalField*) {});
+    const double h = options.surfaceVoxelMm;
+    OrganField unionField("internal",
+                          {std::make_shared<InternalFieldPrimitive>(internal, 0.0, 4.0 * h)});
+    NarrowBandOptions nb;
+    nb.voxelSizeMm = h;
+    nb.renormalize = false;
+    const auto grid = sampleNarrowBand(unionField, restInternal.surfacePoints(), "internal", nb);
+    const TriangleMesh mesh = marchingTetrahedra(*grid);
+    if (mesh.vertices.empty()) throw Error("skin: the internal structure has no surface");
+
+    // Candidates about a voxel apart, in mesh order (deterministic).
+    std::vector<Vec3> candidates;
+    {
+        std::unordered_map<int64_t, char> seen;
+        for (const Vec3& v : mesh.vertices)
+            if (seen.emplace(cellKey(v, 1.5 * h), 1).second) candidates.push_back(v);
+    }
+
+    SkinLayout layout;
+    layout.regions = skinRegions(rig);
+    layout.minThicknessMm = options.minThicknessMm;
+    const DigitBoneFields digits = digitBoneFields(rig, restBones);
+    struct Candidate {
+        int bone = -1;
+        uint32_t region = 0;
+        Vec3 moved = Vec3::Zero();
+        bool kept = false;
+    };
+    std::vector<Candidate> cands(candidates.size());
+    tbb::parallel_for(size_t(0), candidates.size(), [&](size_t i) {
+        const Vec3& p = candidates[i];
+        Candidate& c = cands[i];
+        double best = OrganField::kFarOutside;
+        for (size_t b = 0; b < restBones.primitives().size(); ++b) {
+            const FieldPrimitive& prim = *restBones.primitives()[b];
+            if (!prim.bounds().contains(p)) continue;
+            const double v = prim.value(p);
+            if (v < best) best = v, c.bone = int(b);
+        }
+        if (c.bone < 0) return;
+        Vec3 g;
+        restInternal.valueAndGradient(p, g);
+        if (g.squaredNorm() < 1e-12) return;
+        c.region = skinRegionOf(rig, layout.regions, c.bone, g.normalized());
+        const Vec3 posBone = world[size_t(c.bone)].inverse() * p;
+        const PlacedSkinPoint placed =
+            placeSkinPoint(layout.regions[c.region], c.bone, posBone, world, restInternal, digits);
+        c.kept = placed.kept;
+        c.moved = placed.positionMm;
+    });
+
+    // Per region: exposed candidates spread at the region's spacing.
+    std::vector<std::vector<Vec3>> ownMoved(layout.regions.size());
+    for (uint32_t r = 0; r < layout.regions.size(); ++r) {
+        std::vector<size_t> idx;
+        std::vector<Vec3> moved;
+        for (size_t i = 0; i < cands.size(); ++i)
+            if (cands[i].kept && cands[i].region == r)
+                idx.push_back(i), moved.push_back(cands[i].moved);
+        for (size_t k : poissonDisk(moved, skinPointSpacingMm(layout.regions[r].kind))) {
+            const Candidate& c = cands[idx[k]];
+            SkinControlPoint cp;
+            cp.region = r;
+            cp.bone = c.bone;
+            cp.posBoneMm = world[size_t(c.bone)].inverse() * candidates[idx[k]];
+            layout.points.push_back(cp);
+            ownMoved[r].push_back(c.moved);
+        }
+    }
+    // Overlap: neighbours' points near each region's own (rest pose, moved positions).
+    std::vector<Vec3> movedOf;
+    for (uint32_t r = 0; r < layout.regions.size(); ++r)
+        movedOf.insert(movedOf.end(), ownMoved[r].begin(), ownMoved[r].end());
+    tbb::parallel_for(size_t(0), layout.regions.size(), [&](size_t r) {
+        SkinRegion& region = layout.regions[r];
+        const double overlap = skinWeightRadiusMm(region.kind), o2 = overlap * overlap;
+        for (uint32_t i = 0; i < layout.points.size(); ++i) {
+            const SkinControlPoint& cp = layout.points[i];
+            if (cp.region == r || !skinRegionsAdjacent(rig, region, layout.regions[cp.region]))
+                continue;
+            for (const Vec3& own : ownMoved[r])
+                if ((own - movedOf[i]).squaredNorm() < o2) {
+                    region.overlapPoints.push_back(i);
+                    break;
+                }
+        }
+    });
+    return layout;
+}
+
+} // namespace handvdb

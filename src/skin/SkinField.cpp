@@ -1,0 +1,236 @@
+#include "skin/SkinField.h"
+
+#include "core/Error.h"
+#include "skin/SkinRegions.h"
+
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <cmath>
+
+namespace handvdb {
+
+namespace {
+
+// The skin is never farther than this from the internal structure (mm): more than the largest
+// thickness, so it only cuts surface a region's field makes away from the hand.
+constexpr double kMaxReachMm = 14.0;
+// Regions with fewer exposed fit points than this are left to their neighbours this frame.
+constexpr size_t kMinFitPoints = 12;
+// The skin approximates its points rather than interpolating them (Hrbf::fit's smoothing, in
+// the solver's normalised units): the internal structure's ridges (a tendon on a bone) would
+// otherwise show through as bumps the skin does not have.
+constexpr double kFitSmoothing = 0.01;
+// Fit points closer than this are merged by the HRBF solver (mm).
+constexpr double kDuplicateMm = 0.2;
+
+// The internal structure's normals turn sharply where a tendon meets a bone; the skin over them
+// does not. Each fit normal is averaged with its neighbours' within this radius (mm).
+constexpr double kNormalSmoothingMm = 5.0;
+
+std::vector<Vec3> smoothedNormals(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
+                                  double radiusMm) {
+    std::vector<Vec3> out(normals.size());
+    const double inv2 = 1.0 / (radiusMm * radiusMm);
+    for (size_t i = 0; i < points.size(); ++i) {
+        Vec3 sum = Vec3::Zero();
+        for (size_t j = 0; j < points.size(); ++j) {
+            const double x = 1.0 - (points[j] - points[i]).squaredNorm() * inv2;
+            if (x > 0) sum += x * x * normals[j];
+        }
+        out[i] = sum.norm() > 1e-9 ? Vec3(sum.normalized()) : normals[i];
+    }
+    return out;
+}
+
+double quantised(double x, double step) {
+    return std::round(x / step) * step;
+}
+Vec3 quantised(const Vec3& v, double step) {
+    return Vec3(quantised(v.x(), step), quantised(v.y(), step), quantised(v.z(), step));
+}
+
+} // namespace
+
+SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
+                                 std::vector<Vec3> ownPointsRegion, const Rigid& worldFromRegion,
+                                 double weightRadiusMm,
+                                 std::shared_ptr<const DigitBoneFields> digits, int chain)
+    : hrbf_(std::move(hrbf)), own_(std::move(ownPointsRegion)),
+      regionFromWorld_(worldFromRegion.inverse()), radiusMm_(weightRadiusMm),
+      digits_(std::move(digits)), chain_(chain) {
+    Aabb box;
+    for (const Vec3& p : own_)
+        box.expand(p);
+    worldBounds_ = box.dilated(radiusMm_).transformed(worldFromRegion);
+}
+
+double SkinRegionField::weight(const Vec3& pWorld) const {
+    const Vec3 q = regionFromWorld_ * pWorld;
+    const double inv2 = 1.0 / (radiusMm_ * radiusMm_);
+    double w = 0;
+    for (const Vec3& c : own_) {
+        const double x = 1.0 - (c - q).squaredNorm() * inv2;
+        if (x > 0) w += x * x * x;
+    }
+    return w;
+}
+
+double SkinRegionField::value(const Vec3& pWorld) const {
+    Vec3 g;
+    const double f = hrbf_->valueAndGradient(regionFromWorld_ * pWorld, g);
+    const double gn = g.norm();
+    double v = gn > 1e-3 ? f / gn : f;
+    if (digits_ && chain_ > 0) v = std::max(v, digitContactValue(*digits_, chain_, pWorld));
+    return v;
+}
+
+SkinPrimitive::SkinPrimitive(std::vector<SkinRegionField> regions,
+                             std::vector<std::vector<int>> groups,
+                             std::shared_ptr<const InternalField> internal, double minThicknessMm,
+                             double meanThicknessMm, double maxReachMm, double marginMm)
+    : regions_(std::move(regions)), groups_(std::move(groups)), internal_(std::move(internal)),
+      minThicknessMm_(minThicknessMm), meanThicknessMm_(meanThicknessMm), maxReachMm_(maxReachMm) {
+    bounds_ = internal_->bounds().dilated(maxReachMm_ + marginMm);
+}
+
+double SkinPrimitive::value(const Vec3& p) const {
+    const double inner = internal_->value(p);
+    // Far from every organ: outside, whatever the regions say.
+    if (inner - maxReachMm_ > 0) return inner - maxReachMm_;
+    const double fallback = inner - meanThicknessMm_;
+    constexpr double kFallbackWeight = 1e-3;
+    std::vector<double> w(regions_.size(), 0.0), f(regions_.size(), 0.0);
+    for (size_t r = 0; r < regions_.size(); ++r)
+        if (regions_[r].bounds().contains(p) && (w[r] = regions_[r].weight(p)) > 0)
+            f[r] = regions_[r].value(p);
+    double v = OrganField::kFarOutside;
+    for (const std::vector<int>& group : groups_) {
+        double sw = 0, swf = 0;
+        for (int r : group)
+            sw += w[size_t(r)], swf += w[size_t(r)] * f[size_t(r)];
+        if (sw > 0) v = std::min(v, (swf + kFallbackWeight * fallback) / (sw + kFallbackWeight));
+    }
+    if (v >= OrganField::kFarOutside) v = fallback;
+    v = std::max(v, inner - maxReachMm_);
+    return std::min(v, inner - minThicknessMm_);
+}
+
+double skinInternalMarginMm(double bandMarginMm) {
+    // The bridge test and the reach cut look this far out, plus the band.
+    return std::max(kMaxReachMm, skinBridgeRadiusMm(SkinRegionKind::Wrist)) + bandMarginMm + 1.0;
+}
+
+const SkinFitCache::Entry* SkinFitCache::find(size_t region) const {
+    auto it = entries_.find(region);
+    return it == entries_.end() ? nullptr : &it->second;
+}
+
+void SkinFitCache::store(size_t region, Entry entry) {
+    entries_[region] = std::move(entry);
+}
+
+OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
+                     std::shared_ptr<const InternalField> internal, const OrganField& bones,
+                     double marginMm, SkinFitCache* cache, SkinFrameStats* statsOut,
+                     std::vector<PlacedSkinPoint>* placedOut) {
+    using Clock = std::chrono::steady_clock;
+    const SkinLayout& skin = rig.skin;
+    SkinFrameStats stats;
+    stats.points = skin.points.size();
+    const auto t0 = Clock::now();
+    auto digits = std::make_shared<const DigitBoneFields>(digitBoneFields(rig, bones));
+    const std::vector<PlacedSkinPoint> placed =
+        placeSkinPoints(rig, worldFromBone, *internal, *digits);
+    for (const PlacedSkinPoint& p : placed) {
+        stats.keptPoints += p.kept;
+        stats.contactPoints += p.contact && p.kept;
+    }
+    const auto t1 = Clock::now();
+
+    // Each region's fit points (own and overlap, exposed), in the region bone's frame.
+    const size_t nRegions = skin.regions.size();
+    std::vector<std::vector<uint32_t>> members(nRegions);
+    for (uint32_t i = 0; i < skin.points.size(); ++i)
+        members[skin.points[i].region].push_back(i);
+    std::vector<SkinFitCache::Entry> fits(nRegions);
+    std::vector<char> solved(nRegions, 0);
+    tbb::parallel_for(size_t(0), nRegions, [&](size_t r) {
+        const SkinRegion& region = skin.regions[r];
+        const Rigid regionFromWorld = worldFromBone[size_t(region.bone)].inverse();
+        SkinFitCache::Entry& e = fits[r];
+        auto add = [&](uint32_t i) {
+            if (!placed[i].kept) return;
+            e.points.push_back(quantised(regionFromWorld * placed[i].positionMm, 1e-5));
+            e.normals.push_back(quantised(regionFromWorld.linear() * placed[i].normal, 1e-7));
+        };
+        for (uint32_t i : members[r])
+            add(i);
+        e.ownCount = e.points.size();
+        for (uint32_t i : region.overlapPoints)
+            add(i);
+        if (e.points.size() < kMinFitPoints) return;
+        e.normals = smoothedNormals(e.points, e.normals, kNormalSmoothingMm);
+        if (cache) {
+            const SkinFitCache::Entry* old = cache->find(r);
+            if (old && old->points == e.points && old->normals == e.normals) {
+                e.hrbf = old->hrbf;
+                return;
+            }
+        }
+        try {
+            e.hrbf = std::make_shared<const Hrbf>(
+                Hrbf::fit(e.points, e.normals, kDuplicateMm, kFitSmoothing));
+            solved[r] = 1;
+        } catch (const Error&) {
+            e.hrbf.reset(); // singular: the neighbours and the minimum layer cover it
+        }
+    });
+    const auto t2 = Clock::now();
+
+    std::vector<SkinRegionField> regions;
+    std::vector<int> fieldOf(nRegions, -1);
+    std::vector<Vec3> seeds;
+    double thicknessSum = 0;
+    size_t thicknessCount = 0;
+    for (size_t r = 0; r < nRegions; ++r) {
+        if (!fits[r].hrbf) continue;
+        const SkinRegion& region = skin.regions[r];
+        ++stats.regions;
+        stats.refitted += solved[r];
+        fieldOf[r] = int(regions.size());
+        regions.emplace_back(fits[r].hrbf,
+                             std::vector<Vec3>(fits[r].points.begin(),
+                                               fits[r].points.begin() + long(fits[r].ownCount)),
+                             worldFromBone[size_t(region.bone)], skinWeightRadiusMm(region.kind),
+                             digits, region.chain);
+        thicknessSum += region.palmarThicknessMm + region.dorsalThicknessMm;
+        thicknessCount += 2;
+        if (cache && solved[r]) cache->store(r, fits[r]);
+    }
+    // Blend groups: each digit with its metacarpal region, and the palm.
+    std::vector<std::vector<int>> groups(6);
+    for (size_t r = 0; r < nRegions; ++r) {
+        if (fieldOf[r] < 0) continue;
+        const SkinRegion& region = skin.regions[r];
+        const RigBone& bone = rig.bones[size_t(region.bone)];
+        if (region.chain > 0) groups[size_t(region.chain)].push_back(fieldOf[r]);
+        if (region.chain == 0) groups[0].push_back(fieldOf[r]);
+        if (region.kind == SkinRegionKind::Metacarpal && bone.digit > 0)
+            groups[size_t(bone.digit)].push_back(fieldOf[r]);
+    }
+    for (const PlacedSkinPoint& p : placed)
+        if (p.kept) seeds.push_back(p.positionMm);
+    const double meanThickness = thicknessCount ? thicknessSum / double(thicknessCount) : 2.5;
+    OrganField field("skin", {std::make_shared<SkinPrimitive>(
+                                 std::move(regions), std::move(groups), internal,
+                                 skin.minThicknessMm, meanThickness, kMaxReachMm, marginMm)});
+    field.setSurfacePoints(std::move(seeds));
+    stats.placeSeconds = std::chrono::duration<double>(t1 - t0).count();
+    stats.fitSeconds = std::chrono::duration<double>(t2 - t1).count();
+    if (statsOut) *statsOut = stats;
+    if (placedOut) *placedOut = placed;
+    return field;
+}
+
+} // namespace handvdb

@@ -1,0 +1,117 @@
+#pragma once
+/// @file SkinField.h
+/// @brief The skin's function for one pose (paper 3.3): per region, an HRBF fitted to the
+/// region's moved control points (and its neighbours' near the border) in the region bone's
+/// frame; the regions joined by a union; and the internal structure moved out by the minimum
+/// thickness, so that no organ ever pokes through. World mm, negative inside.
+
+#include "field/Field.h"
+#include "skin/InternalField.h"
+#include "skin/SkinPoints.h"
+
+#include <map>
+#include <memory>
+#include <vector>
+
+namespace handvdb {
+
+/// @brief One region's fitted HRBF, placed in the world by its bone, with the weight by which it
+/// takes part in the skin: w(p) = sum over the region's own control points c of
+/// (1 - |p - c|^2 / R^2)^3 (zero beyond R), smooth, large near the region's own points and zero
+/// far from them. The HRBF also interpolates the neighbours' points within R, so wherever its
+/// weight is not zero it was fitted there. value(p) = f(q)/|grad f(q)| with q = regionFromWorld
+/// p; for finger and thumb regions at least digitContactValue(p), so that their skin stops at the
+/// mid-surface to the other digits.
+class SkinRegionField {
+  public:
+    SkinRegionField(std::shared_ptr<const Hrbf> hrbf, std::vector<Vec3> ownPointsRegion,
+                    const Rigid& worldFromRegion, double weightRadiusMm,
+                    std::shared_ptr<const DigitBoneFields> digits, int chain);
+    /// World bounds of the weight's support.
+    const Aabb& bounds() const { return worldBounds_; }
+    /// Weight at p (world mm).
+    double weight(const Vec3& pWorld) const;
+    /// Value at p (world mm).
+    double value(const Vec3& pWorld) const;
+
+  private:
+    std::shared_ptr<const Hrbf> hrbf_;
+    std::vector<Vec3> own_; // region frame
+    Rigid regionFromWorld_;
+    double radiusMm_;
+    Aabb worldBounds_;
+    std::shared_ptr<const DigitBoneFields> digits_;
+    int chain_;
+};
+
+/// @brief The whole skin as one primitive. Regions are joined in blend groups (each digit's
+/// phalanges with its metacarpal; the palm: metacarpals, eminences and wrist) by a partition of
+/// unity, and the groups by a union:
+///
+///     group_g(p) = (sum_r w_r f_r + eps F) / (sum_r w_r + eps),  F = I(p) - meanThickness
+///     value(p)   = min( max( min_g group_g(p), I(p) - maxReachMm ), I(p) - minThicknessMm )
+///
+/// I is the internal structure's function (evaluated once per point). Inside a group the regions
+/// blend without creases; where every weight fades, the group falls back to the internal
+/// structure moved out by the mean thickness (no cut surfaces); the reach keeps every surface
+/// near the hand (no blobs far from it) and the minimum thickness encloses every organ.
+class SkinPrimitive : public FieldPrimitive {
+  public:
+    SkinPrimitive(std::vector<SkinRegionField> regions, std::vector<std::vector<int>> groups,
+                  std::shared_ptr<const InternalField> internal, double minThicknessMm,
+                  double meanThicknessMm, double maxReachMm, double marginMm);
+    Aabb bounds() const override { return bounds_; }
+    double value(const Vec3& pWorld) const override;
+
+  private:
+    std::vector<SkinRegionField> regions_;
+    std::vector<std::vector<int>> groups_;
+    std::shared_ptr<const InternalField> internal_;
+    double minThicknessMm_, meanThicknessMm_, maxReachMm_;
+    Aabb bounds_;
+};
+
+/// @brief Fitted region HRBFs kept between frames. A region whose fit points and normals, in its
+/// own bone's frame, are the same as when it was last fitted (after rounding to 1e-5 mm and 1e-7)
+/// reuses that fit: it moved rigidly, and the kernel is invariant under rigid motion. The result
+/// is the same as a fresh fit, so frames do not depend on which frames came before.
+class SkinFitCache {
+  public:
+    struct Entry {
+        std::vector<Vec3> points, normals; ///< fitted: own and overlap, region frame
+        size_t ownCount = 0;               ///< the first ownCount points are the region's own
+        std::shared_ptr<const Hrbf> hrbf;
+    };
+    const Entry* find(size_t region) const;
+    void store(size_t region, Entry entry);
+
+  private:
+    std::map<size_t, Entry> entries_;
+};
+
+struct SkinFrameStats {
+    size_t regions = 0;       ///< regions with a fit this frame
+    size_t refitted = 0;      ///< of those, solved this frame (the rest came from the cache)
+    size_t points = 0;        ///< control points
+    size_t keptPoints = 0;    ///< exposed this frame
+    size_t contactPoints = 0; ///< thickness shortened by another digit
+    double placeSeconds = 0;  ///< placing the points
+    double fitSeconds = 0;    ///< solving the HRBFs
+};
+
+/// @brief How far (mm) the internal organs' primitive bounds must reach past their surfaces for
+/// the skin (bandMarginMm: the sampler's margin): the skin and its tests look that far out.
+double skinInternalMarginMm(double bandMarginMm);
+
+/// @brief The skin organ of rig for the pose: internal is the pose's union of bone, tendon and
+/// muscle, built with skinInternalMarginMm(marginMm); bones the pose's bone organ. marginMm: how
+/// far the primitives' bounds reach past the surface (the sampler's band). The rig, `internal` and
+/// `cache` (optional) must outlive the field. placedOut (optional) receives the frame's control
+/// points.
+OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
+                     std::shared_ptr<const InternalField> internal, const OrganField& bones,
+                     double marginMm, SkinFitCache* cache = nullptr,
+                     SkinFrameStats* statsOut = nullptr,
+                     std::vector<PlacedSkinPoint>* placedOut = nullptr);
+
+} // namespace handvdb

@@ -1,0 +1,107 @@
+#include "skin/SkinPoints.h"
+
+#include "skin/SkinRegions.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+
+namespace handvdb {
+
+namespace {
+// Newton steps back onto the internal surface, and the largest step each may take (mm): a point
+// is never more than a few mm off the surface it was fixed to.
+constexpr int kProjectionSteps = 3;
+constexpr double kMaxProjectionStepMm = 3.0;
+// A moved point is exposed when the internal function there is at least this fraction of its
+// thickness: the bones' function is a distance only to first order and reads ~10-15 % short a
+// few mm from a convex bone end, while a fold (another organ closer) reads far less.
+constexpr double kExposureFraction = 0.8;
+// A point is kept when a ball of the region's bridge radius (skinBridgeRadiusMm) touching it from
+// outside meets no other part of the structure (of its own digit, for a finger) deeper than this
+// (mm): the skin bridges the grooves.
+constexpr double kBridgeIntrusionMm = 2.0;
+} // namespace
+
+DigitBoneFields digitBoneFields(const Rig& rig, const OrganField& bones) {
+    DigitBoneFields out;
+    for (int c = 1; c <= 5; ++c) {
+        std::vector<FieldPrimitivePtr> own, others;
+        for (size_t i = 0; i < rig.bones.size() && i < bones.primitives().size(); ++i) {
+            const RigBone& b = rig.bones[i];
+            if (b.digit == c)
+                own.push_back(bones.primitives()[i]);
+            else if (b.digit > 0)
+                others.push_back(bones.primitives()[i]);
+        }
+        out.own[size_t(c)] = OrganField("own", own);
+        out.others[size_t(c)] = OrganField("others", others);
+    }
+    return out;
+}
+
+double digitContactValue(const DigitBoneFields& digits, int c, const Vec3& p) {
+    if (c < 1 || c > 5) return -OrganField::kFarOutside;
+    const double other = digits.others[size_t(c)].value(p);
+    if (other >= OrganField::kFarOutside) return -OrganField::kFarOutside;
+    return 0.5 * (digits.own[size_t(c)].value(p) - other);
+}
+
+PlacedSkinPoint placeSkinPoint(const SkinRegion& region, int bone, const Vec3& posBoneMm,
+                               const std::vector<Rigid>& worldFromBone,
+                               const InternalField& internal, const DigitBoneFields& digits) {
+    PlacedSkinPoint out;
+    Vec3 q = worldFromBone[size_t(bone)] * posBoneMm, g;
+    // Tendons slide over the bones, so the point fixed to the bone is put back on the surface.
+    for (int step = 0; step < kProjectionSteps; ++step) {
+        const double v = internal.valueAndGradient(q, g);
+        const double g2 = g.squaredNorm();
+        if (v >= OrganField::kFarOutside || g2 < 1e-12) break;
+        Vec3 move = -v * g / g2;
+        if (move.norm() > kMaxProjectionStepMm) move *= kMaxProjectionStepMm / move.norm();
+        q += move;
+        if (std::abs(v) < 1e-4) break;
+    }
+    internal.valueAndGradient(q, g);
+    if (g.squaredNorm() < 1e-12) return out; // nowhere near the internal structure
+    const Vec3 n = g.normalized();
+    const Vec3 palmar = worldFromBone[size_t(region.bone)].linear() * Vec3::UnitY();
+    double s = skinThicknessMm(region, n.dot(palmar));
+    // Contact: stop at the mid-surface to the other digits (bisection on the way out).
+    if (region.chain > 0 && digitContactValue(digits, region.chain, q + s * n) > 0) {
+        double lo = 0, hi = s;
+        for (int it = 0; it < 20; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (digitContactValue(digits, region.chain, q + mid * n) > 0 ? hi : lo) = mid;
+        }
+        s = lo;
+        out.contact = true;
+    }
+    out.surfaceMm = q;
+    out.positionMm = q + s * n;
+    out.normal = n;
+    out.thicknessMm = s;
+    const double reach = internal.value(out.positionMm);
+    out.kept = reach >= kExposureFraction * s;
+    const double bridge = skinBridgeRadiusMm(region.kind);
+    const Vec3 ball = q + bridge * n;
+    const bool otherDigit = region.chain > 0 && digitContactValue(digits, region.chain, ball) > 0;
+    if (!otherDigit) out.kept = out.kept && internal.value(ball) >= bridge - kBridgeIntrusionMm;
+    return out;
+}
+
+std::vector<PlacedSkinPoint> placeSkinPoints(const Rig& rig,
+                                             const std::vector<Rigid>& worldFromBone,
+                                             const InternalField& internal,
+                                             const DigitBoneFields& digits) {
+    const std::vector<SkinControlPoint>& points = rig.skin.points;
+    std::vector<PlacedSkinPoint> placed(points.size());
+    tbb::parallel_for(size_t(0), points.size(), [&](size_t i) {
+        const SkinControlPoint& cp = points[i];
+        placed[i] = placeSkinPoint(rig.skin.regions[cp.region], cp.bone, cp.posBoneMm,
+                                   worldFromBone, internal, digits);
+    });
+    return placed;
+}
+
+} // namespace handvdb

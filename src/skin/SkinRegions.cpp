@@ -1,0 +1,181 @@
+#include "skin/SkinRegions.h"
+
+#include "core/Error.h"
+
+#include <algorithm>
+
+namespace handvdb {
+
+const char* skinRegionKindName(SkinRegionKind kind) {
+    switch (kind) {
+    case SkinRegionKind::DistalPhalanx:
+        return "distal-phalanx";
+    case SkinRegionKind::MiddlePhalanx:
+        return "middle-phalanx";
+    case SkinRegionKind::ProximalPhalanx:
+        return "proximal-phalanx";
+    case SkinRegionKind::Metacarpal:
+        return "metacarpal";
+    case SkinRegionKind::Thenar:
+        return "thenar";
+    case SkinRegionKind::Hypothenar:
+        return "hypothenar";
+    case SkinRegionKind::Wrist:
+        return "wrist";
+    }
+    return "?";
+}
+
+namespace {
+
+// Skin plus subcutaneous tissue over the internal structure (bones and the tendons and muscles
+// on them), palmar and dorsal, mm. Palmar pulp is much thicker than the dorsal skin (Murai 1997:
+// fingertip palmar soft tissue ~56 % of its volume, dorsal ~26 %, bone 18 %), and the totals
+// put the finger and palm thicknesses near MyoHand's contact capsules (docs/skin.md).
+struct Thickness {
+    double palmar, dorsal;
+};
+Thickness thicknessOf(SkinRegionKind kind) {
+    switch (kind) {
+    case SkinRegionKind::DistalPhalanx:
+        return {4.5, 2.0};
+    case SkinRegionKind::MiddlePhalanx:
+        return {3.5, 1.8};
+    case SkinRegionKind::ProximalPhalanx:
+        return {3.5, 2.0};
+    case SkinRegionKind::Metacarpal:
+        return {5.5, 2.5};
+    case SkinRegionKind::Thenar:
+        return {3.0, 2.5};
+    case SkinRegionKind::Hypothenar:
+        return {3.0, 2.5};
+    case SkinRegionKind::Wrist:
+        return {3.5, 2.5};
+    }
+    return {3.0, 2.0};
+}
+
+bool inPalm(SkinRegionKind kind) {
+    return kind == SkinRegionKind::Metacarpal || kind == SkinRegionKind::Thenar ||
+           kind == SkinRegionKind::Hypothenar || kind == SkinRegionKind::Wrist;
+}
+
+// Position of a phalanx in its digit: 1 proximal, 2 middle, 3 distal (the last one is distal).
+SkinRegionKind phalanxKind(const Rig& rig, int bone) {
+    int depth = 0;
+    for (int a = bone; a >= 0 && rig.bones[size_t(a)].kind == BoneKind::Phalanx;
+         a = rig.bones[size_t(a)].parent)
+        ++depth;
+    bool hasChild = false;
+    for (const RigBone& b : rig.bones)
+        hasChild = hasChild || b.parent == bone;
+    if (!hasChild) return SkinRegionKind::DistalPhalanx;
+    return depth == 1 ? SkinRegionKind::ProximalPhalanx : SkinRegionKind::MiddlePhalanx;
+}
+
+SkinRegion makeRegion(const std::string& name, SkinRegionKind kind, int bone, int chain) {
+    SkinRegion r;
+    r.name = name;
+    r.kind = kind;
+    r.bone = bone;
+    r.chain = chain;
+    const Thickness t = thicknessOf(kind);
+    r.palmarThicknessMm = t.palmar;
+    r.dorsalThicknessMm = t.dorsal;
+    return r;
+}
+
+} // namespace
+
+std::vector<SkinRegion> skinRegions(const Rig& rig) {
+    std::vector<SkinRegion> regions;
+    for (size_t i = 0; i < rig.bones.size(); ++i) {
+        const RigBone& b = rig.bones[i];
+        if (b.kind == BoneKind::Phalanx) {
+            regions.push_back(makeRegion(b.name, phalanxKind(rig, int(i)), int(i), b.digit));
+        } else if (b.kind == BoneKind::Metacarpal) {
+            regions.push_back(makeRegion(b.name, SkinRegionKind::Metacarpal, int(i), 0));
+            if (b.digit == 1)
+                regions.push_back(makeRegion("thenar", SkinRegionKind::Thenar, int(i), 0));
+            if (b.digit == 5)
+                regions.push_back(makeRegion("hypothenar", SkinRegionKind::Hypothenar, int(i), 0));
+        }
+    }
+    // The wrist region lives in the frame of the first carpal (the wrist block moves as one).
+    int wristBone = -1;
+    for (size_t i = 0; i < rig.bones.size() && wristBone < 0; ++i)
+        if (rig.bones[i].kind == BoneKind::Carpal) wristBone = int(i);
+    regions.push_back(
+        makeRegion("wrist", SkinRegionKind::Wrist, wristBone >= 0 ? wristBone : rig.root, 0));
+    return regions;
+}
+
+uint32_t skinRegionOf(const Rig& rig, const std::vector<SkinRegion>& regions, int bone,
+                      const Vec3& normalWorld) {
+    const RigBone& b = rig.bones.at(size_t(bone));
+    const bool palmar = normalWorld.dot(rig.hand.palmar) > 0.0;
+    for (uint32_t r = 0; r < regions.size(); ++r) {
+        const SkinRegion& region = regions[r];
+        if (b.kind == BoneKind::Carpal || b.kind == BoneKind::Forearm) {
+            if (region.kind == SkinRegionKind::Wrist) return r;
+            continue;
+        }
+        if (region.bone != bone) continue;
+        const bool eminence =
+            region.kind == SkinRegionKind::Thenar || region.kind == SkinRegionKind::Hypothenar;
+        const bool wantsEminence =
+            b.kind == BoneKind::Metacarpal && (b.digit == 1 || b.digit == 5) && palmar;
+        if (eminence == wantsEminence) return r;
+    }
+    throw Error("skin: no region for bone '" + b.name + "'");
+}
+
+double skinThicknessMm(const SkinRegion& region, double palmarCosine) {
+    // Smooth step from dorsal to palmar across the sides (cosine -0.35 .. 0.35).
+    const double x = std::clamp((palmarCosine + 0.35) / 0.7, 0.0, 1.0);
+    const double w = x * x * (3.0 - 2.0 * x);
+    return region.dorsalThicknessMm + w * (region.palmarThicknessMm - region.dorsalThicknessMm);
+}
+
+bool skinRegionsAdjacent(const Rig& rig, const SkinRegion& a, const SkinRegion& b) {
+    if (&a == &b) return false;
+    if (inPalm(a.kind) && inPalm(b.kind)) return true;
+    const int pa = rig.bones[size_t(a.bone)].parent, pb = rig.bones[size_t(b.bone)].parent;
+    return a.bone == b.bone || pa == b.bone || pb == a.bone;
+}
+
+double skinPointSpacingMm(SkinRegionKind kind) {
+    switch (kind) {
+    case SkinRegionKind::DistalPhalanx:
+        return 3.5;
+    case SkinRegionKind::MiddlePhalanx:
+    case SkinRegionKind::ProximalPhalanx:
+        return 4.0;
+    default:
+        return 5.0;
+    }
+}
+
+double skinBridgeRadiusMm(SkinRegionKind kind) {
+    switch (kind) {
+    case SkinRegionKind::DistalPhalanx:
+    case SkinRegionKind::MiddlePhalanx:
+    case SkinRegionKind::ProximalPhalanx:
+        return 8.0;
+    default:
+        return 16.0;
+    }
+}
+
+double skinWeightRadiusMm(SkinRegionKind kind) {
+    switch (kind) {
+    case SkinRegionKind::DistalPhalanx:
+    case SkinRegionKind::MiddlePhalanx:
+    case SkinRegionKind::ProximalPhalanx:
+        return 8.0;
+    default:
+        return 14.0;
+    }
+}
+
+} // namespace handvdb

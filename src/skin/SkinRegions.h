@@ -1,0 +1,47 @@
+#pragma once
+/// @file SkinRegions.h
+/// @brief How the skin is divided into regions (paper 3.3: "regions based on the bones") and how
+/// thick the soft tissue is over each (docs/skin.md has the values and their sources).
+
+#include "skeleton/Rig.h"
+
+#include <vector>
+
+namespace handvdb {
+
+/// @brief The regions of a rig's skin, without control points: one per phalanx, one per
+/// metacarpal of digits 2-4, the 1st and 5th metacarpals each split into a dorsal region and
+/// the thenar / hypothenar eminence on their palmar side, and one wrist region over the carpals
+/// and the forearm. Regions of phalanges carry their digit as `chain` (contact between digits).
+std::vector<SkinRegion> skinRegions(const Rig& rig);
+
+/// @brief Region of a point on the internal structure's surface whose nearest bone is `bone`,
+/// with outward normal normalWorld (world, rest pose): the bone's region, or for the 1st and 5th
+/// metacarpals the eminence when the normal faces the palm (rig.hand.palmar).
+uint32_t skinRegionOf(const Rig& rig, const std::vector<SkinRegion>& regions, int bone,
+                      const Vec3& normalWorld);
+
+/// @brief Requested skin thickness (mm) in a region for a point whose outward normal makes
+/// cosine palmarCosine with the region bone's palmar axis (+1 palmar, -1 dorsal): the palmar
+/// value on the palmar side, the dorsal value on the dorsal side, a smooth step between them
+/// across the sides of the bone.
+double skinThicknessMm(const SkinRegion& region, double palmarCosine);
+
+/// @brief Whether two regions share a border (their HRBFs then interpolate each other's control
+/// points near it): one's bone is the other's parent, or both lie in the palm or the wrist.
+bool skinRegionsAdjacent(const Rig& rig, const SkinRegion& a, const SkinRegion& b);
+
+/// @brief Spacing (mm) of the region's control points: closer on the fingers, whose surface bends
+/// more, than on the palm.
+double skinPointSpacingMm(SkinRegionKind kind);
+
+/// @brief The skin bridges grooves of the internal structure narrower than about twice this
+/// (mm): soft tissue fills the gaps between tendons, muscles and bones, widest in the palm.
+double skinBridgeRadiusMm(SkinRegionKind kind);
+
+/// @brief Radius (mm) of a control point's weight in its region's blend (SkinField): about two
+/// spacings on the fingers, three on the palm, where the points bridging the grooves between
+/// tendons are sparse. A region also fits its neighbours' points within this radius.
+double skinWeightRadiusMm(SkinRegionKind kind);
+
+} // namespace handvdb
