@@ -46,6 +46,7 @@ target_link_libraries(handvdb PRIVATE handvdb_lib CLI11::CLI11)
 file(GLOB HANDVDB_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/bench/*.cpp)
 add_executable(handvdb-bench ${HANDVDB_BENCH_SOURCES})
 target_link_libraries(handvdb-bench PRIVATE handvdb_lib CLI11::CLI11)
+target_compile_definitions(handvdb-bench PRIVATE HANDVDB_BENCH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 enable_testing()
 file(GLOB HANDVDB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)

@@ -54,6 +54,7 @@ DemoReport runDemo(const std::string& outDir, const DemoOptions& options) {
     PrepareOptions prepare;
     prepare.skeleton = skeletonPath;
     prepare.anatomy = "builtin";
+    prepare.skin = "builtin";
     const Rig rig = prepareRig(prepare).rig;
     const std::string rigPath = outDir + "/rig.json";
     writeRigFile(rig, rigPath);

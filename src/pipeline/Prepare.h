@@ -19,8 +19,8 @@ struct PrepareOptions {
     /// A MyoHand tendons.json to import instead of `anatomy` (empty: unused).
     std::string myohandTendons;
     /// "builtin" (skin regions and control points placed over the bones and the anatomy,
-    /// docs/skin.md) or "none".
-    std::string skin = "builtin";
+    /// docs/skin.md) or "none" (the default while the skin's known limits stand, docs/skin.md).
+    std::string skin = "none";
     RigOptions rig;
 };
 

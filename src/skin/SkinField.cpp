@@ -12,6 +12,13 @@ namespace handvdb {
 
 namespace {
 
+// A control point's weight reaches this many times its radius into the hand (SkinRegionField).
+constexpr double kInwardReach = 3.0;
+// ... but only near the internal structure (mm): a concave part of the surface (the thumb's web)
+// has outside behind its tangent planes. Full reach where I < kInwardGateMm, none beyond
+// kInwardGateMm + 2, smoothly between.
+constexpr double kInwardGateMm = 6.0;
+
 // The skin is never farther than this from the internal structure (mm): more than the largest
 // thickness, so it only cuts surface a region's field makes away from the hand.
 constexpr double kMaxReachMm = 14.0;
@@ -53,24 +60,30 @@ Vec3 quantised(const Vec3& v, double step) {
 } // namespace
 
 SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
-                                 std::vector<Vec3> ownPointsRegion, const Rigid& worldFromRegion,
+                                 std::vector<Vec3> ownPointsRegion,
+                                 std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
                                  double weightRadiusMm,
                                  std::shared_ptr<const DigitBoneFields> digits, int chain)
     : hrbf_(std::move(hrbf)), own_(std::move(ownPointsRegion)),
-      regionFromWorld_(worldFromRegion.inverse()), radiusMm_(weightRadiusMm),
-      digits_(std::move(digits)), chain_(chain) {
+      ownNormals_(std::move(ownNormalsRegion)), regionFromWorld_(worldFromRegion.inverse()),
+      radiusMm_(weightRadiusMm), digits_(std::move(digits)), chain_(chain) {
     Aabb box;
     for (const Vec3& p : own_)
         box.expand(p);
-    worldBounds_ = box.dilated(radiusMm_).transformed(worldFromRegion);
+    worldBounds_ = box.dilated(kInwardReach * radiusMm_).transformed(worldFromRegion);
 }
 
-double SkinRegionField::weight(const Vec3& pWorld) const {
+double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
     const Vec3 q = regionFromWorld_ * pWorld;
-    const double inv2 = 1.0 / (radiusMm_ * radiusMm_);
     double w = 0;
-    for (const Vec3& c : own_) {
-        const double x = 1.0 - (c - q).squaredNorm() * inv2;
+    for (size_t k = 0; k < own_.size(); ++k) {
+        const Vec3 d = q - own_[k];
+        // The support reaches R outward and up to kInwardReach R inward, growing smoothly with
+        // depth below the point's tangent plane, so that the hand's inside keeps weight.
+        const double depth = std::clamp(-d.dot(ownNormals_[k]) / radiusMm_, 0.0, 1.0);
+        const double radius =
+            radiusMm_ * (1.0 + (inward - 1.0) * depth * depth * (3.0 - 2.0 * depth));
+        const double x = 1.0 - d.squaredNorm() / (radius * radius);
         if (x > 0) w += x * x * x;
     }
     return w;
@@ -88,9 +101,9 @@ double SkinRegionField::value(const Vec3& pWorld) const {
 SkinPrimitive::SkinPrimitive(std::vector<SkinRegionField> regions,
                              std::vector<std::vector<int>> groups,
                              std::shared_ptr<const InternalField> internal, double minThicknessMm,
-                             double meanThicknessMm, double maxReachMm, double marginMm)
+                             double maxReachMm, double marginMm)
     : regions_(std::move(regions)), groups_(std::move(groups)), internal_(std::move(internal)),
-      minThicknessMm_(minThicknessMm), meanThicknessMm_(meanThicknessMm), maxReachMm_(maxReachMm) {
+      minThicknessMm_(minThicknessMm), maxReachMm_(maxReachMm) {
     bounds_ = internal_->bounds().dilated(maxReachMm_ + marginMm);
 }
 
@@ -98,11 +111,13 @@ double SkinPrimitive::value(const Vec3& p) const {
     const double inner = internal_->value(p);
     // Far from every organ: outside, whatever the regions say.
     if (inner - maxReachMm_ > 0) return inner - maxReachMm_;
-    const double fallback = inner - meanThicknessMm_;
+    const double fallback = inner - minThicknessMm_;
+    const double gate = std::clamp((kInwardGateMm + 2.0 - inner) / 2.0, 0.0, 1.0);
+    const double inward = 1.0 + (kInwardReach - 1.0) * gate * gate * (3.0 - 2.0 * gate);
     constexpr double kFallbackWeight = 1e-3;
     std::vector<double> w(regions_.size(), 0.0), f(regions_.size(), 0.0);
     for (size_t r = 0; r < regions_.size(); ++r)
-        if (regions_[r].bounds().contains(p) && (w[r] = regions_[r].weight(p)) > 0)
+        if (regions_[r].bounds().contains(p) && (w[r] = regions_[r].weight(p, inward)) > 0)
             f[r] = regions_[r].value(p);
     double v = OrganField::kFarOutside;
     for (const std::vector<int>& group : groups_) {
@@ -191,40 +206,33 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
     std::vector<SkinRegionField> regions;
     std::vector<int> fieldOf(nRegions, -1);
     std::vector<Vec3> seeds;
-    double thicknessSum = 0;
-    size_t thicknessCount = 0;
     for (size_t r = 0; r < nRegions; ++r) {
         if (!fits[r].hrbf) continue;
         const SkinRegion& region = skin.regions[r];
         ++stats.regions;
         stats.refitted += solved[r];
         fieldOf[r] = int(regions.size());
-        regions.emplace_back(fits[r].hrbf,
-                             std::vector<Vec3>(fits[r].points.begin(),
-                                               fits[r].points.begin() + long(fits[r].ownCount)),
-                             worldFromBone[size_t(region.bone)], skinWeightRadiusMm(region.kind),
-                             digits, region.chain);
-        thicknessSum += region.palmarThicknessMm + region.dorsalThicknessMm;
-        thicknessCount += 2;
+        const long own = long(fits[r].ownCount);
+        regions.emplace_back(
+            fits[r].hrbf, std::vector<Vec3>(fits[r].points.begin(), fits[r].points.begin() + own),
+            std::vector<Vec3>(fits[r].normals.begin(), fits[r].normals.begin() + own),
+            worldFromBone[size_t(region.bone)], skinWeightRadiusMm(region.kind), digits,
+            region.chain);
         if (cache && solved[r]) cache->store(r, fits[r]);
     }
-    // Blend groups: each digit with its metacarpal region, and the palm.
+    // Blend groups: each digit's phalanges, and the palm (metacarpals, eminences, wrist).
     std::vector<std::vector<int>> groups(6);
-    for (size_t r = 0; r < nRegions; ++r) {
-        if (fieldOf[r] < 0) continue;
-        const SkinRegion& region = skin.regions[r];
-        const RigBone& bone = rig.bones[size_t(region.bone)];
-        if (region.chain > 0) groups[size_t(region.chain)].push_back(fieldOf[r]);
-        if (region.chain == 0) groups[0].push_back(fieldOf[r]);
-        if (region.kind == SkinRegionKind::Metacarpal && bone.digit > 0)
-            groups[size_t(bone.digit)].push_back(fieldOf[r]);
-    }
+    for (size_t r = 0; r < nRegions; ++r)
+        if (fieldOf[r] >= 0) groups[size_t(skin.regions[r].chain)].push_back(fieldOf[r]);
     for (const PlacedSkinPoint& p : placed)
         if (p.kept) seeds.push_back(p.positionMm);
-    const double meanThickness = thicknessCount ? thicknessSum / double(thicknessCount) : 2.5;
-    OrganField field("skin", {std::make_shared<SkinPrimitive>(
-                                 std::move(regions), std::move(groups), internal,
-                                 skin.minThicknessMm, meanThickness, kMaxReachMm, marginMm)});
+    // Organs the regions miss are wrapped by the minimum layer alone, 1 mm out: the flood
+    // reaches it from their surfaces (within the band at voxels of 0.35 mm and more).
+    for (const Vec3& p : internal->surfacePoints())
+        seeds.push_back(p);
+    OrganField field(
+        "skin", {std::make_shared<SkinPrimitive>(std::move(regions), std::move(groups), internal,
+                                                 skin.minThicknessMm, kMaxReachMm, marginMm)});
     field.setSurfacePoints(std::move(seeds));
     stats.placeSeconds = std::chrono::duration<double>(t1 - t0).count();
     stats.fitSeconds = std::chrono::duration<double>(t2 - t1).count();

@@ -17,26 +17,29 @@ namespace handvdb {
 
 /// @brief One region's fitted HRBF, placed in the world by its bone, with the weight by which it
 /// takes part in the skin: w(p) = sum over the region's own control points c of
-/// (1 - |p - c|^2 / R^2)^3 (zero beyond R), smooth, large near the region's own points and zero
-/// far from them. The HRBF also interpolates the neighbours' points within R, so wherever its
-/// weight is not zero it was fitted there. value(p) = f(q)/|grad f(q)| with q = regionFromWorld
-/// p; for finger and thumb regions at least digitContactValue(p), so that their skin stops at the
-/// mid-surface to the other digits.
+/// (1 - |p - c|^2 / R_c(p)^2)^3 (zero beyond R_c), smooth, large near the region's own points and
+/// zero far from them outside the hand. R_c is R outward and grows smoothly to 3 R with depth
+/// below c's tangent plane, so that the middle of the palm still has weight (and the region's
+/// HRBF, negative there, says "inside"). The HRBF also interpolates the neighbours' points within
+/// R, so wherever its weight is not zero it was fitted there. value(p) = f(q)/|grad f(q)| with q =
+/// regionFromWorld p; for finger and thumb regions at least digitContactValue(p), so that their
+/// skin stops at the mid-surface to the other digits.
 class SkinRegionField {
   public:
     SkinRegionField(std::shared_ptr<const Hrbf> hrbf, std::vector<Vec3> ownPointsRegion,
-                    const Rigid& worldFromRegion, double weightRadiusMm,
-                    std::shared_ptr<const DigitBoneFields> digits, int chain);
+                    std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
+                    double weightRadiusMm, std::shared_ptr<const DigitBoneFields> digits,
+                    int chain);
     /// World bounds of the weight's support.
     const Aabb& bounds() const { return worldBounds_; }
-    /// Weight at p (world mm).
-    double weight(const Vec3& pWorld) const;
+    /// Weight at p (world mm); `inward` (1..3) scales how far the support reaches into the hand.
+    double weight(const Vec3& pWorld, double inward) const;
     /// Value at p (world mm).
     double value(const Vec3& pWorld) const;
 
   private:
     std::shared_ptr<const Hrbf> hrbf_;
-    std::vector<Vec3> own_; // region frame
+    std::vector<Vec3> own_, ownNormals_; // region frame
     Rigid regionFromWorld_;
     double radiusMm_;
     Aabb worldBounds_;
@@ -45,21 +48,21 @@ class SkinRegionField {
 };
 
 /// @brief The whole skin as one primitive. Regions are joined in blend groups (each digit's
-/// phalanges with its metacarpal; the palm: metacarpals, eminences and wrist) by a partition of
-/// unity, and the groups by a union:
+/// phalanges; the palm: metacarpals, eminences and wrist) by a partition of unity, and the groups
+/// by a union:
 ///
-///     group_g(p) = (sum_r w_r f_r + eps F) / (sum_r w_r + eps),  F = I(p) - meanThickness
+///     group_g(p) = (sum_r w_r f_r + eps F) / (sum_r w_r + eps),  F = I(p) - minThicknessMm
 ///     value(p)   = min( max( min_g group_g(p), I(p) - maxReachMm ), I(p) - minThicknessMm )
 ///
 /// I is the internal structure's function (evaluated once per point). Inside a group the regions
 /// blend without creases; where every weight fades, the group falls back to the internal
-/// structure moved out by the mean thickness (no cut surfaces); the reach keeps every surface
+/// structure moved out by the minimum thickness (no cut surfaces); the reach keeps every surface
 /// near the hand (no blobs far from it) and the minimum thickness encloses every organ.
 class SkinPrimitive : public FieldPrimitive {
   public:
     SkinPrimitive(std::vector<SkinRegionField> regions, std::vector<std::vector<int>> groups,
                   std::shared_ptr<const InternalField> internal, double minThicknessMm,
-                  double meanThicknessMm, double maxReachMm, double marginMm);
+                  double maxReachMm, double marginMm);
     Aabb bounds() const override { return bounds_; }
     double value(const Vec3& pWorld) const override;
 
@@ -67,7 +70,7 @@ class SkinPrimitive : public FieldPrimitive {
     std::vector<SkinRegionField> regions_;
     std::vector<std::vector<int>> groups_;
     std::shared_ptr<const InternalField> internal_;
-    double minThicknessMm_, meanThicknessMm_, maxReachMm_;
+    double minThicknessMm_, maxReachMm_;
     Aabb bounds_;
 };
 

@@ -32,8 +32,8 @@ void addPrepareCommand(CLI::App& app) {
                     "import MyoHand's tendons.json instead of --anatomy")
         ->excludes(anatomy);
     cmd->add_option("--skin", args->prepare.skin,
-                    "skin: 'builtin' (the default: regions and control points over the bones, "
-                    "tendons and muscles, docs/skin.md) or 'none'")
+                    "skin: 'builtin' (regions and control points over the bones, tendons and "
+                    "muscles, docs/skin.md; see its known limits) or 'none' (the default)")
         ->check(CLI::IsMember({"builtin", "none"}));
     cmd->add_option(
         "--anatomy-out", args->anatomyOut,

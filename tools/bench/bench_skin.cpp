@@ -1,0 +1,72 @@
+// Skin benchmark (issue 6): per-frame skin update at 1.0 and 0.5 mm voxels, full refit (every
+// region solved) and incremental (the index wave's next frame with the previous frame's fits
+// cached: only the regions the index finger moves are solved), built-in hand and MyoHand.
+#include "Bench.h"
+
+#include "animation/Animation.h"
+#include "pipeline/Frame.h"
+#include "pipeline/OrganFields.h"
+#include "pipeline/Prepare.h"
+#include "volume/NarrowBandSampler.h"
+
+#include <chrono>
+#include <filesystem>
+
+namespace {
+using namespace handvdb;
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// One skin update: build the organ functions (placing the points, fitting the regions), then
+// sample the skin's level set.
+nlohmann::json skinUpdate(const Rig& rig, const Pose& pose, double voxelMm, SkinFitCache* cache) {
+    FrameOptions frame;
+    frame.voxelSizeMm = voxelMm;
+    const auto t0 = std::chrono::steady_clock::now();
+    SkinFrameStats stats;
+    const auto organs = organFields(rig, pose, frameMarginMm(frame), cache, &stats);
+    const double buildSeconds = secondsSince(t0);
+    NarrowBandOptions nb;
+    nb.voxelSizeMm = voxelMm;
+    NarrowBandStats sampled;
+    const auto t1 = std::chrono::steady_clock::now();
+    for (const auto& [name, field] : organs)
+        if (name == "skin") sampleNarrowBand(field, field.surfacePoints(), name, nb, &sampled);
+    const double sampleSeconds = secondsSince(t1);
+    return {{"organ_functions_s", buildSeconds},         {"place_points_s", stats.placeSeconds},
+            {"fit_regions_s", stats.fitSeconds},         {"sample_skin_s", sampleSeconds},
+            {"total_s", buildSeconds + sampleSeconds},   {"regions", stats.regions},
+            {"regions_solved", stats.refitted},          {"control_points_kept", stats.keptPoints},
+            {"skin_active_voxels", sampled.activeVoxels}};
+}
+
+nlohmann::json benchHand(const Rig& rig, const std::string& samplesDir, bool quick) {
+    const Animation wave = readAnimationFile(rig, samplesDir + "/index-wave.json");
+    const Pose previous = poseAtFrame(rig, wave, 2), pose = poseAtFrame(rig, wave, 3);
+    nlohmann::json out;
+    for (double voxel : quick ? std::vector<double>{1.0} : std::vector<double>{1.0, 0.5}) {
+        nlohmann::json& v = out[voxel == 1.0 ? "voxel_1.0mm" : "voxel_0.5mm"];
+        v["full"] = skinUpdate(rig, pose, voxel, nullptr);
+        SkinFitCache primed;
+        skinUpdate(rig, previous, voxel, &primed);
+        SkinFitCache cache = primed;
+        v["incremental"] = skinUpdate(rig, pose, voxel, &cache);
+        v["incremental_over_full"] =
+            v["incremental"]["total_s"].get<double>() / v["full"]["total_s"].get<double>();
+    }
+    return out;
+}
+
+bench::Registration reg("skin", [](const bench::Options& opt, nlohmann::json& out) {
+    const std::string samples = std::string(HANDVDB_BENCH_SOURCE_DIR) + "/samples/animations";
+    out["builtin"] = benchHand(prepareRig(PrepareOptions{}).rig, samples, opt.quick);
+    if (!opt.dataDir.empty()) {
+        PrepareOptions myo;
+        myo.skeleton = opt.dataDir + "/bones.obj";
+        myo.myohandTendons = opt.dataDir + "/tendons.json";
+        out["myohand"] = benchHand(prepareRig(myo).rig, samples, opt.quick);
+    }
+});
+} // namespace
