@@ -55,6 +55,7 @@ if(HANDVDB_BENCH)
   file(GLOB HANDVDB_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/bench/*.cpp)
   add_executable(handvdb-bench ${HANDVDB_BENCH_SOURCES})
   target_link_libraries(handvdb-bench PRIVATE handvdb_lib CLI11::CLI11)
+  target_compile_definitions(handvdb-bench PRIVATE HANDVDB_BENCH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endif()
 
 enable_testing()
