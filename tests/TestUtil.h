@@ -31,6 +31,17 @@ inline std::string scratchDir(const std::string& name) {
     return dir.string();
 }
 
+/// True when the suite runs under AddressSanitizer + UBSan (`make test-asan` sets
+/// HANDVDB_SANITIZED=1): the heaviest tests then sample coarser voxels, keeping every check
+/// (docs/errors.md, "Sanitizers"). Use sanitizedVoxel(fine, coarse) for the voxel size.
+inline bool sanitizedRun() {
+    const char* env = std::getenv("HANDVDB_SANITIZED");
+    return env && *env && std::string(env) != "0";
+}
+inline double sanitizedVoxel(double voxelMm, double sanitizedVoxelMm) {
+    return sanitizedRun() ? sanitizedVoxelMm : voxelMm;
+}
+
 inline std::string sourceDir() { return HANDVDB_SOURCE_DIR; }
 inline std::string cliPath() { return HANDVDB_CLI; }
 

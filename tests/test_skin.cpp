@@ -80,9 +80,12 @@ size_t organVoxelsOutsideSkin(const FrameResult& frame, size_t* insideOut = null
     return outside;
 }
 
+// Under the sanitizers the skin tests sample coarser voxels (test::sanitizedVoxel), same checks.
+double skinTestVoxel(double voxelMm) { return test::sanitizedVoxel(voxelMm, 2.5); }
+
 void expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what) {
     FrameOptions options;
-    options.voxelSizeMm = 1.0;
+    options.voxelSizeMm = skinTestVoxel(1.0);
     const FrameResult frame = sampleFrame(rig, pose, options);
     size_t inside = 0;
     const size_t outside = organVoxelsOutsideSkin(frame, &inside);
@@ -183,6 +186,7 @@ TEST(Skin, EnclosesEveryOrganMyoHand) {
 // thickness from the internal structure: measured to the meshes of the bone, tendon and muscle
 // level sets (an independent distance), within half a voxel.
 void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
+    voxelMm = skinTestVoxel(voxelMm);
     FrameOptions options;
     options.voxelSizeMm = voxelMm;
     const Pose pose = restPose(rig);
@@ -250,6 +254,7 @@ TEST(Skin, ThicknessAtControlPointsMyoHand) {
 // characteristic the issue asks to be 2 is not yet: small cavities and specks remain, see
 // docs/skin.md; the test bounds them.)
 void expectOneMainSurface(const Rig& rig, double voxelMm, const std::string& what) {
+    voxelMm = skinTestVoxel(voxelMm);
     FrameOptions options;
     options.voxelSizeMm = voxelMm;
     const FrameResult frame = sampleFrame(rig, restPose(rig), options);
@@ -324,7 +329,7 @@ TEST(Skin, FingersPressedTogetherMeetAtTheMidSurface) {
 TEST(Skin, IncrementalRefitMatchesFullRefit) {
     const Rig& rig = builtinRig();
     FrameOptions options;
-    options.voxelSizeMm = 1.5;
+    options.voxelSizeMm = skinTestVoxel(1.5);
     SkinFitCache cache;
     const FrameResult first = sampleFrame(rig, restPose(rig), options, &cache);
     EXPECT_EQ(first.skin.refitted, first.skin.regions);
