@@ -61,9 +61,12 @@ nlohmann::json benchHand(const Rig& rig, const std::string& samplesDir, bool qui
 
 bench::Registration reg("skin", [](const bench::Options& opt, nlohmann::json& out) {
     const std::string samples = std::string(HANDVDB_BENCH_SOURCE_DIR) + "/samples/animations";
-    out["builtin"] = benchHand(prepareRig(PrepareOptions{}).rig, samples, opt.quick);
+    PrepareOptions builtin;
+    builtin.skin = "builtin";
+    out["builtin"] = benchHand(prepareRig(builtin).rig, samples, opt.quick);
     if (!opt.dataDir.empty()) {
         PrepareOptions myo;
+        myo.skin = "builtin";
         myo.skeleton = opt.dataDir + "/bones.obj";
         myo.myohandTendons = opt.dataDir + "/tendons.json";
         out["myohand"] = benchHand(prepareRig(myo).rig, samples, opt.quick);
