@@ -33,8 +33,10 @@ TEST(Blender, ImportsTheSequenceChecksGridsAndFramesAndMeshesAGrid) {
         GTEST_SKIP() << "blender is not on PATH (tools/install-deps.sh installs it); skipping the "
                         "Blender import check";
     const std::string dir = test::scratchDir("blender");
-    // The built-in hand with its anatomy: every organ the rig has goes into the files.
-    writeRigFile(prepareRig(PrepareOptions{}).rig, dir + "/rig.json");
+    // The built-in hand with its anatomy and skin: every organ the rig has goes into the files.
+    PrepareOptions prepare;
+    prepare.skin = "builtin";
+    writeRigFile(prepareRig(prepare).rig, dir + "/rig.json");
     std::ofstream(dir + "/wave.json") << R"({"keyframes": [
         {"frame": 1, "pose": {}}, {"frame": 3, "pose": {"2proxph": {"abd": 20}}}]})";
     ASSERT_EQ(run(test::cliPath() + " animate --rig " + dir + "/rig.json --animation " + dir +
@@ -78,9 +80,10 @@ TEST(Blender, ImportsTheSequenceChecksGridsAndFramesAndMeshesAGrid) {
         EXPECT_EQ(r["frames"][size_t(f)]["file"], name);
         EXPECT_EQ(r["frames"][size_t(f)]["grids"].size(), grids.size());
     }
-    // Volume to Mesh on skin (bone until the skin exists) gives a surface in our mm frame: the
+    // Volume to Mesh on skin gives a surface in our mm frame: the
     // built-in hand lies between y = -420 and -180 or so.
-    EXPECT_EQ(r["mesh_grid"], has("skin") ? "skin" : "bone");
+    EXPECT_TRUE(has("skin"));
+    EXPECT_EQ(r["mesh_grid"], "skin");
     EXPECT_GT(r["mesh_vertices"].get<int>(), 1000);
     for (const auto& v : r["mesh_sample_vertices"]) {
         EXPECT_LT(v[1].get<double>(), -100.0) << v.dump();
