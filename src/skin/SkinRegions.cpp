@@ -28,31 +28,34 @@ const char* skinRegionKindName(SkinRegionKind kind) {
 
 namespace {
 
-// Skin plus subcutaneous tissue over the internal structure (bones and the tendons and muscles
-// on them), palmar and dorsal, mm. Palmar pulp is much thicker than the dorsal skin (Murai 1997:
-// fingertip palmar soft tissue ~56 % of its volume, dorsal ~26 %, bone 18 %), and the totals
-// put the finger and palm thicknesses near MyoHand's contact capsules (docs/skin.md).
-struct Thickness {
-    double palmar, dorsal;
+// Per kind of region: skin plus subcutaneous tissue over the internal structure (bones and the
+// tendons and muscles on them), palmar and dorsal, mm; control point spacing; bridge radius;
+// weight radius (mm). Palmar pulp is much thicker than the dorsal skin (Murai 1997: fingertip
+// palmar soft tissue ~56 % of its volume, dorsal ~26 %, bone 18 %), and the totals put the finger
+// and palm thicknesses near MyoHand's contact capsules (docs/skin.md). Points are closer on the
+// fingers, whose surface bends more; the palm bridges wider grooves and its sparser points weigh
+// farther.
+struct KindParameters {
+    double palmarMm, dorsalMm, spacingMm, bridgeMm, weightMm;
 };
-Thickness thicknessOf(SkinRegionKind kind) {
+KindParameters parametersOf(SkinRegionKind kind) {
     switch (kind) {
     case SkinRegionKind::DistalPhalanx:
-        return {4.5, 2.0};
+        return {4.5, 2.0, 3.5, 8.0, 8.0};
     case SkinRegionKind::MiddlePhalanx:
-        return {3.5, 1.8};
+        return {3.5, 1.8, 4.0, 8.0, 8.0};
     case SkinRegionKind::ProximalPhalanx:
-        return {3.5, 2.0};
+        return {3.5, 2.0, 4.0, 8.0, 8.0};
     case SkinRegionKind::Metacarpal:
-        return {5.5, 2.5};
+        return {5.5, 2.5, 5.0, 16.0, 14.0};
     case SkinRegionKind::Thenar:
-        return {3.0, 2.5};
+        return {3.0, 2.5, 5.0, 16.0, 14.0};
     case SkinRegionKind::Hypothenar:
-        return {3.0, 2.5};
+        return {3.0, 2.5, 5.0, 16.0, 14.0};
     case SkinRegionKind::Wrist:
-        return {3.5, 2.5};
+        return {3.5, 2.5, 5.0, 16.0, 14.0};
     }
-    return {3.0, 2.0};
+    return {3.0, 2.0, 5.0, 16.0, 14.0};
 }
 
 bool inPalm(SkinRegionKind kind) {
@@ -79,9 +82,9 @@ SkinRegion makeRegion(const std::string& name, SkinRegionKind kind, int bone, in
     r.kind = kind;
     r.bone = bone;
     r.chain = chain;
-    const Thickness t = thicknessOf(kind);
-    r.palmarThicknessMm = t.palmar;
-    r.dorsalThicknessMm = t.dorsal;
+    const KindParameters k = parametersOf(kind);
+    r.palmarThicknessMm = k.palmarMm;
+    r.dorsalThicknessMm = k.dorsalMm;
     return r;
 }
 
@@ -145,37 +148,15 @@ bool skinRegionsAdjacent(const Rig& rig, const SkinRegion& a, const SkinRegion& 
 }
 
 double skinPointSpacingMm(SkinRegionKind kind) {
-    switch (kind) {
-    case SkinRegionKind::DistalPhalanx:
-        return 3.5;
-    case SkinRegionKind::MiddlePhalanx:
-    case SkinRegionKind::ProximalPhalanx:
-        return 4.0;
-    default:
-        return 5.0;
-    }
+    return parametersOf(kind).spacingMm;
 }
 
 double skinBridgeRadiusMm(SkinRegionKind kind) {
-    switch (kind) {
-    case SkinRegionKind::DistalPhalanx:
-    case SkinRegionKind::MiddlePhalanx:
-    case SkinRegionKind::ProximalPhalanx:
-        return 8.0;
-    default:
-        return 16.0;
-    }
+    return parametersOf(kind).bridgeMm;
 }
 
 double skinWeightRadiusMm(SkinRegionKind kind) {
-    switch (kind) {
-    case SkinRegionKind::DistalPhalanx:
-    case SkinRegionKind::MiddlePhalanx:
-    case SkinRegionKind::ProximalPhalanx:
-        return 8.0;
-    default:
-        return 14.0;
-    }
+    return parametersOf(kind).weightMm;
 }
 
 } // namespace handvdb

@@ -40,7 +40,7 @@ double skinPointSpacingMm(SkinRegionKind kind);
 double skinBridgeRadiusMm(SkinRegionKind kind);
 
 /// @brief Radius (mm) of a control point's weight in its region's blend (SkinField): about two
-/// spacings on the fingers, three on the palm, where the points bridging the grooves between
+/// spacings on the fingers, about three on the palm, where the points bridging the grooves between
 /// tendons are sparse. A region also fits its neighbours' points within this radius.
 double skinWeightRadiusMm(SkinRegionKind kind);
 
