@@ -35,6 +35,9 @@ if(HANDVDB_SANITIZE)
   if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     # Third-party header code left uninstrumented, each entry with its reason.
     add_compile_options(-fsanitize-ignorelist=${CMAKE_SOURCE_DIR}/tests/sanitizers/ignorelist.txt)
+    # No FMA contraction, like GCC in ISO C++ mode: the same floating-point results as the Release
+    # build, which the tests comparing against committed samples need.
+    add_compile_options(-ffp-contract=off)
   endif()
 endif()
 

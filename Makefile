@@ -12,7 +12,7 @@ SAN_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:detect_stack_use_after_re
           UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
           HANDVDB_SANITIZED=1
 
-.PHONY: all deps configure build test test-fast configure-asan build-asan test-asan fuzz demo \
+.PHONY: all deps configure build test test-fast test-all configure-asan build-asan test-asan fuzz demo \
         bench clean format
 
 all: build
@@ -26,12 +26,17 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD) -j$(JOBS)
 
-# What CI runs: the suite in Release, the whole suite again under ASan + UBSan, then the fuzzers.
-test: test-fast test-asan fuzz
+# What CI runs (.ci/run): the Release suite. The sanitizer suite and the fuzzers are `test-all`;
+# they are not in `test` yet because they would take CI past its 30-minute budget (ASan build
+# about 11-21 min, sanitized suite 11-17 min on 2 cores; docs/performance.md, docs/errors.md).
+test: test-fast
 
-# The Release suite only (for developers).
+# The Release suite.
 test-fast: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
+
+# Everything: the Release suite, the whole suite under ASan + UBSan, the fuzzers.
+test-all: test-fast test-asan fuzz
 
 configure-asan: deps
 	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ \

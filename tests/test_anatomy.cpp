@@ -249,6 +249,7 @@ TEST(DefaultAnatomy, HasTheFlexorsExtensorsAndIntrinsicMusclesOnTheRightSides) {
         EXPECT_EQ(fdp.kind, CurveKind::Tendon);
         std::vector<std::string> pulleys;
         for (const PathElement& e : fdp.path) {
+            if (e.isWrap) continue; // no bone (e.bone is -1)
             if (!e.pulley.empty()) pulleys.push_back(e.pulley);
             // Phalanx and metacarpal points of the flexor lie palmar of their bone's axis (+y),
             // the extensor's dorsal (-y).
@@ -259,6 +260,7 @@ TEST(DefaultAnatomy, HasTheFlexorsExtensorsAndIntrinsicMusclesOnTheRightSides) {
         }
         EXPECT_EQ(pulleys, (std::vector<std::string>{"A1", "A2", "A3", "A4", "A5"}));
         for (const PathElement& e : byName.at("EDC" + std::to_string(d))->path) {
+            if (e.isWrap) continue;
             const RigBone& b = rig.bones[size_t(e.bone)];
             if (b.kind == BoneKind::Phalanx || b.kind == BoneKind::Metacarpal) {
                 EXPECT_LT(e.position.y(), b.boundsBone.center().y());

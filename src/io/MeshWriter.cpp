@@ -32,18 +32,20 @@ std::string tokenName(const std::string& name) {
     return s;
 }
 
-const std::vector<Vec3>& normalsOf(const TriangleMesh& mesh, std::vector<Vec3>& storage) {
-    if (mesh.normals.size() == mesh.vertices.size()) return mesh.normals;
-    storage = areaWeightedNormals(mesh);
-    return storage;
-}
-
 void checkIndices(const TriangleMesh& mesh, const std::string& path) {
     for (const auto& t : mesh.triangles)
         for (uint32_t i : t)
             if (i >= mesh.vertices.size())
                 throw Error(path + ": triangle index " + std::to_string(i) + " out of range (" +
                             std::to_string(mesh.vertices.size()) + " vertices)");
+}
+
+const std::vector<Vec3>& normalsOf(const TriangleMesh& mesh, std::vector<Vec3>& storage,
+                                   const std::string& path) {
+    if (mesh.normals.size() == mesh.vertices.size()) return mesh.normals;
+    checkIndices(mesh, path); // areaWeightedNormals reads every triangle's vertices
+    storage = areaWeightedNormals(mesh);
+    return storage;
 }
 
 class OutFile {
@@ -74,9 +76,10 @@ template <typename T> void put(std::string& buf, T value) {
 }
 
 void appendPlyVertices(const TriangleMesh& mesh, const Rgb& uniformColor,
-                       const std::vector<Rgb>* vertexColors, std::string& buf) {
+                       const std::vector<Rgb>* vertexColors, const std::string& path,
+                       std::string& buf) {
     std::vector<Vec3> storage;
-    const std::vector<Vec3>& normals = normalsOf(mesh, storage);
+    const std::vector<Vec3>& normals = normalsOf(mesh, storage, path);
     buf.reserve(buf.size() + mesh.vertices.size() * 27);
     for (size_t i = 0; i < mesh.vertices.size(); ++i) {
         for (int a = 0; a < 3; ++a) put(buf, float(mesh.vertices[i][a]));
@@ -127,7 +130,7 @@ void writePly(const std::vector<Part>& organs, bool withOrganComments, const std
         std::string buf;
         for (const Part& o : organs) {
             buf.clear();
-            appendPlyVertices(*o.mesh, o.color, o.vertexColors, buf);
+            appendPlyVertices(*o.mesh, o.color, o.vertexColors, path, buf);
             out.write(buf);
         }
         size_t offset = 0;
@@ -184,7 +187,7 @@ void writeObj(const std::vector<Part>& organs, const std::string& path) {
         for (const Part& part : organs) {
             const TriangleMesh& mesh = *part.mesh;
             std::vector<Vec3> storage;
-            const std::vector<Vec3>& normals = normalsOf(mesh, storage);
+            const std::vector<Vec3>& normals = normalsOf(mesh, storage, path);
             s += "o " + tokenName(part.name) + "\nusemtl " + tokenName(part.name) + "\n";
             for (const Vec3& v : mesh.vertices) {
                 s += "v ";

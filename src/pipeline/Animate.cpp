@@ -140,7 +140,8 @@ AnimationPlan planAnimation(const Rig& rig, const Animation& animation,
             for (const LimitExcess& x : log.excesses)
                 if (!e && x.lastFrame == f) e = &x;
             const AngleRange& r = ranges[size_t(e->bone)].channel(e->channel);
-            const JointAngles& raw = poseAtFrame(rig, animation, f).angles[size_t(e->bone)];
+            const Pose rawPose = poseAtFrame(rig, animation, f); // unclamped; kept alive
+            const JointAngles& raw = rawPose.angles[size_t(e->bone)];
             const double v = e->channel == 0   ? raw.flexDeg
                              : e->channel == 1 ? raw.abdDeg
                                                : raw.twistDeg;
