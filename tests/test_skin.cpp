@@ -81,7 +81,9 @@ size_t organVoxelsOutsideSkin(const FrameResult& frame, size_t* insideOut = null
 }
 
 // Under the sanitizers the skin tests sample coarser voxels (test::sanitizedVoxel), same checks.
-double skinTestVoxel(double voxelMm) { return test::sanitizedVoxel(voxelMm, 2.5); }
+double skinTestVoxel(double voxelMm) {
+    return test::sanitizedVoxel(voxelMm, 2.5);
+}
 
 void expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what) {
     FrameOptions options;
@@ -210,11 +212,9 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
     std::vector<PlacedSkinPoint> placed;
     {
         const std::vector<Rigid> world = worldFromBone(rig, pose);
-        std::vector<OrganField> inside;
-        for (const auto& o : internalOrganFields(rig, world, skinInternalMarginMm(4.0)))
-            inside.push_back(o.second);
-        const InternalField field(inside);
-        placed = placeSkinPoints(rig, world, field, digitBoneFields(rig, inside.front()));
+        const auto internal = skinInternalField(rig, world, 4.0);
+        placed = placeSkinPoints(rig, world, *internal,
+                                 digitBoneFields(rig, internal->organs().front()));
     }
     auto acc = skin->getConstAccessor();
     openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler>
@@ -288,12 +288,9 @@ TEST(Skin, FingersPressedTogetherMeetAtTheMidSurface) {
     const nlohmann::json doc = {{"2proxph", {{"abd", -8}}}, {"3proxph", {{"abd", 5}}}};
     const Pose pose = poseFromJson(rig, doc, "pressed");
     const std::vector<Rigid> world = worldFromBone(rig, pose);
-    std::vector<OrganField> inside;
-    for (const auto& o : internalOrganFields(rig, world, skinInternalMarginMm(4.0)))
-        inside.push_back(o.second);
-    const InternalField internal(inside);
-    const DigitBoneFields digits = digitBoneFields(rig, inside.front());
-    const std::vector<PlacedSkinPoint> placed = placeSkinPoints(rig, world, internal, digits);
+    const auto internal = skinInternalField(rig, world, 4.0);
+    const DigitBoneFields digits = digitBoneFields(rig, internal->organs().front());
+    const std::vector<PlacedSkinPoint> placed = placeSkinPoints(rig, world, *internal, digits);
     size_t contact = 0;
     for (size_t i = 0; i < placed.size(); ++i) {
         const SkinRegion& region = rig.skin.regions[rig.skin.points[i].region];
@@ -310,12 +307,9 @@ TEST(Skin, FingersPressedTogetherMeetAtTheMidSurface) {
     expectEnclosed(rig, pose, "pressed");
     // At rest the fingers are apart: no contact between index and middle.
     const std::vector<Rigid> rest = worldFromBone(rig, restPose(rig));
-    std::vector<OrganField> restInside;
-    for (const auto& o : internalOrganFields(rig, rest, skinInternalMarginMm(4.0)))
-        restInside.push_back(o.second);
-    const InternalField restInternal(restInside);
-    const auto restPlaced =
-        placeSkinPoints(rig, rest, restInternal, digitBoneFields(rig, restInside.front()));
+    const auto restInternal = skinInternalField(rig, rest, 4.0);
+    const auto restPlaced = placeSkinPoints(rig, rest, *restInternal,
+                                            digitBoneFields(rig, restInternal->organs().front()));
     size_t restContact = 0;
     for (size_t i = 0; i < restPlaced.size(); ++i) {
         const int chain = rig.skin.regions[rig.skin.points[i].region].chain;

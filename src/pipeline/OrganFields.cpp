@@ -35,6 +35,14 @@ internalOrganFields(const Rig& rig, const std::vector<Rigid>& world, double marg
     return organs;
 }
 
+std::shared_ptr<const InternalField>
+skinInternalField(const Rig& rig, const std::vector<Rigid>& world, double bandMarginMm) {
+    std::vector<OrganField> inside;
+    for (auto& o : internalOrganFields(rig, world, skinInternalMarginMm(bandMarginMm)))
+        inside.push_back(std::move(o.second));
+    return std::make_shared<const InternalField>(std::move(inside));
+}
+
 std::vector<std::pair<std::string, OrganField>> organFields(const Rig& rig, const Pose& pose,
                                                             double marginMm,
                                                             SkinFitCache* skinCache,
@@ -44,11 +52,7 @@ std::vector<std::pair<std::string, OrganField>> organFields(const Rig& rig, cons
         internalOrganFields(rig, world, marginMm);
     if (!rig.skin.empty()) {
         // The skin is laid over everything inside it.
-        // ... seen from farther out than the sampler's band: the organs again, wider bounds.
-        std::vector<OrganField> inside;
-        for (const auto& o : internalOrganFields(rig, world, skinInternalMarginMm(marginMm)))
-            inside.push_back(o.second);
-        auto internal = std::make_shared<const InternalField>(std::move(inside));
+        const auto internal = skinInternalField(rig, world, marginMm);
         organs.emplace_back("skin", skinField(rig, world, internal, internal->organs().front(),
                                               marginMm, skinCache, skinStats));
     }

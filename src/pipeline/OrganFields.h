@@ -8,6 +8,7 @@
 #include "skeleton/Pose.h"
 #include "skin/SkinField.h"
 
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -18,6 +19,12 @@ namespace handvdb {
 /// when the rig has an anatomy (the curves follow their bones and are pushed out of them).
 std::vector<std::pair<std::string, OrganField>>
 internalOrganFields(const Rig& rig, const std::vector<Rigid>& worldFromBone, double marginMm);
+
+/// @brief The internal structure the skin of rig is laid over, posed by worldFromBone: bone,
+/// tendon and muscle built with bounds grown by skinInternalMarginMm(bandMarginMm), so that the
+/// skin sees them from farther out than the sampler's band.
+std::shared_ptr<const InternalField>
+skinInternalField(const Rig& rig, const std::vector<Rigid>& worldFromBone, double bandMarginMm);
 
 /// @brief The organs of rig in pose, in drawing order (bone, then tendon, muscle, skin as they
 /// come), each as (name, field). marginMm dilates the primitives' bounds beyond their surface

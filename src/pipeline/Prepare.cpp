@@ -41,12 +41,9 @@ PreparedRig prepareRig(const PrepareOptions& options) {
     }
     if (!out.anatomy.curves.empty()) out.rig.anatomy = bindAnatomy(out.anatomy, out.rig, from);
     if (options.skin == "builtin") {
-        const auto organs = internalOrganFields(out.rig, worldFromBone(out.rig, restPose(out.rig)),
-                                                skinInternalMarginMm(4.0));
-        std::vector<OrganField> inside;
-        for (const auto& o : organs)
-            inside.push_back(o.second);
-        out.rig.skin = bindSkin(out.rig, InternalField(inside), organs.front().second);
+        const auto internal =
+            skinInternalField(out.rig, worldFromBone(out.rig, restPose(out.rig)), 4.0);
+        out.rig.skin = bindSkin(out.rig, internal, internal->organs().front());
     } else if (options.skin != "none") {
         throw Error("--skin must be builtin or none, got '" + options.skin + "'");
     }

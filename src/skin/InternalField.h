@@ -31,8 +31,8 @@ class InternalField {
 };
 
 /// @brief The internal structure as one primitive, moved out by offsetMm:
-/// value(p) = internal.value(p) - offsetMm. Sampling it gives the internal union's level set
-/// (offset 0); the skin uses it with its minimum thickness as the layer it never goes below.
+/// value(p) = internal.value(p) - offsetMm. Sampling it (offset 0) gives the internal union's
+/// level set, on which SkinBinding finds the skin's control points.
 class InternalFieldPrimitive : public FieldPrimitive {
   public:
     InternalFieldPrimitive(std::shared_ptr<const InternalField> internal, double offsetMm,

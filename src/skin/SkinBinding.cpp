@@ -50,12 +50,11 @@ std::vector<size_t> poissonDisk(const std::vector<Vec3>& points, double spacingM
 
 } // namespace
 
-SkinLayout bindSkin(const Rig& rig, const InternalField& restInternal, const OrganField& restBones,
-                    const SkinBindOptions& options) {
+SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> internal,
+                    const OrganField& restBones, const SkinBindOptions& options) {
     const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
+    const InternalField& restInternal = *internal;
     // Points on the internal structure: the vertices of its level set's mesh.
-    auto internal =
-        std::shared_ptr<const InternalField>(&restInternal, [](const InternalField*) {});
     const double h = options.surfaceVoxelMm;
     OrganField unionField("internal",
                           {std::make_shared<InternalFieldPrimitive>(internal, 0.0, 4.0 * h)});

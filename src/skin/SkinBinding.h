@@ -7,6 +7,8 @@
 #include "skeleton/Rig.h"
 #include "skin/InternalField.h"
 
+#include <memory>
+
 namespace handvdb {
 
 struct SkinBindOptions {
@@ -22,7 +24,7 @@ struct SkinBindOptions {
 /// Points are spread at least skinPointSpacingMm apart in each region; points the rest pose
 /// hides (folds and gaps narrower than twice the thickness, other than between digits) are left
 /// out. Deterministic. Throws handvdb::Error when the internal structure has no surface.
-SkinLayout bindSkin(const Rig& rig, const InternalField& restInternal, const OrganField& restBones,
-                    const SkinBindOptions& options = {});
+SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> restInternal,
+                    const OrganField& restBones, const SkinBindOptions& options = {});
 
 } // namespace handvdb

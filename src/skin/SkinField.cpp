@@ -99,11 +99,10 @@ double SkinRegionField::value(const Vec3& pWorld) const {
 }
 
 SkinPrimitive::SkinPrimitive(std::vector<SkinRegionField> regions,
-                             std::vector<std::vector<int>> groups,
                              std::shared_ptr<const InternalField> internal, double minThicknessMm,
                              double maxReachMm, double marginMm)
-    : regions_(std::move(regions)), groups_(std::move(groups)), internal_(std::move(internal)),
-      minThicknessMm_(minThicknessMm), maxReachMm_(maxReachMm) {
+    : regions_(std::move(regions)), internal_(std::move(internal)), minThicknessMm_(minThicknessMm),
+      maxReachMm_(maxReachMm) {
     bounds_ = internal_->bounds().dilated(maxReachMm_ + marginMm);
 }
 
@@ -115,17 +114,19 @@ double SkinPrimitive::value(const Vec3& p) const {
     const double gate = std::clamp((kInwardGateMm + 2.0 - inner) / 2.0, 0.0, 1.0);
     const double inward = 1.0 + (kInwardReach - 1.0) * gate * gate * (3.0 - 2.0 * gate);
     constexpr double kFallbackWeight = 1e-3;
-    std::vector<double> w(regions_.size(), 0.0), f(regions_.size(), 0.0);
-    for (size_t r = 0; r < regions_.size(); ++r)
-        if (regions_[r].bounds().contains(p) && (w[r] = regions_[r].weight(p, inward)) > 0)
-            f[r] = regions_[r].value(p);
-    double v = OrganField::kFarOutside;
-    for (const std::vector<int>& group : groups_) {
-        double sw = 0, swf = 0;
-        for (int r : group)
-            sw += w[size_t(r)], swf += w[size_t(r)] * f[size_t(r)];
-        if (sw > 0) v = std::min(v, (swf + kFallbackWeight * fallback) / (sw + kFallbackWeight));
+    // Weighted sums per blend group (digits 1-5, palm 0), regions in order.
+    double sw[6] = {0, 0, 0, 0, 0, 0}, swf[6] = {0, 0, 0, 0, 0, 0};
+    for (const SkinRegionField& region : regions_) {
+        if (!region.bounds().contains(p)) continue;
+        const double w = region.weight(p, inward);
+        if (w <= 0) continue;
+        sw[region.group()] += w;
+        swf[region.group()] += w * region.value(p);
     }
+    double v = OrganField::kFarOutside;
+    for (int g = 0; g < 6; ++g)
+        if (sw[g] > 0)
+            v = std::min(v, (swf[g] + kFallbackWeight * fallback) / (sw[g] + kFallbackWeight));
     if (v >= OrganField::kFarOutside) v = fallback;
     v = std::max(v, inner - maxReachMm_);
     return std::min(v, inner - minThicknessMm_);
@@ -147,8 +148,7 @@ void SkinFitCache::store(size_t region, Entry entry) {
 
 OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
                      std::shared_ptr<const InternalField> internal, const OrganField& bones,
-                     double marginMm, SkinFitCache* cache, SkinFrameStats* statsOut,
-                     std::vector<PlacedSkinPoint>* placedOut) {
+                     double marginMm, SkinFitCache* cache, SkinFrameStats* statsOut) {
     using Clock = std::chrono::steady_clock;
     const SkinLayout& skin = rig.skin;
     SkinFrameStats stats;
@@ -204,14 +204,12 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
     const auto t2 = Clock::now();
 
     std::vector<SkinRegionField> regions;
-    std::vector<int> fieldOf(nRegions, -1);
     std::vector<Vec3> seeds;
     for (size_t r = 0; r < nRegions; ++r) {
         if (!fits[r].hrbf) continue;
         const SkinRegion& region = skin.regions[r];
         ++stats.regions;
         stats.refitted += solved[r];
-        fieldOf[r] = int(regions.size());
         const long own = long(fits[r].ownCount);
         regions.emplace_back(
             fits[r].hrbf, std::vector<Vec3>(fits[r].points.begin(), fits[r].points.begin() + own),
@@ -220,24 +218,19 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
             region.chain);
         if (cache && solved[r]) cache->store(r, fits[r]);
     }
-    // Blend groups: each digit's phalanges, and the palm (metacarpals, eminences, wrist).
-    std::vector<std::vector<int>> groups(6);
-    for (size_t r = 0; r < nRegions; ++r)
-        if (fieldOf[r] >= 0) groups[size_t(skin.regions[r].chain)].push_back(fieldOf[r]);
     for (const PlacedSkinPoint& p : placed)
         if (p.kept) seeds.push_back(p.positionMm);
     // Organs the regions miss are wrapped by the minimum layer alone, 1 mm out: the flood
     // reaches it from their surfaces (within the band at voxels of 0.35 mm and more).
     for (const Vec3& p : internal->surfacePoints())
         seeds.push_back(p);
-    OrganField field(
-        "skin", {std::make_shared<SkinPrimitive>(std::move(regions), std::move(groups), internal,
-                                                 skin.minThicknessMm, kMaxReachMm, marginMm)});
+    OrganField field("skin",
+                     {std::make_shared<SkinPrimitive>(std::move(regions), internal,
+                                                      skin.minThicknessMm, kMaxReachMm, marginMm)});
     field.setSurfacePoints(std::move(seeds));
     stats.placeSeconds = std::chrono::duration<double>(t1 - t0).count();
     stats.fitSeconds = std::chrono::duration<double>(t2 - t1).count();
     if (statsOut) *statsOut = stats;
-    if (placedOut) *placedOut = placed;
     return field;
 }
 

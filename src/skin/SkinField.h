@@ -36,6 +36,8 @@ class SkinRegionField {
     double weight(const Vec3& pWorld, double inward) const;
     /// Value at p (world mm).
     double value(const Vec3& pWorld) const;
+    /// The blend group: the digit (1-5) of a finger or thumb region, 0 for the palm and wrist.
+    int group() const { return chain_; }
 
   private:
     std::shared_ptr<const Hrbf> hrbf_;
@@ -60,7 +62,7 @@ class SkinRegionField {
 /// near the hand (no blobs far from it) and the minimum thickness encloses every organ.
 class SkinPrimitive : public FieldPrimitive {
   public:
-    SkinPrimitive(std::vector<SkinRegionField> regions, std::vector<std::vector<int>> groups,
+    SkinPrimitive(std::vector<SkinRegionField> regions,
                   std::shared_ptr<const InternalField> internal, double minThicknessMm,
                   double maxReachMm, double marginMm);
     Aabb bounds() const override { return bounds_; }
@@ -68,7 +70,6 @@ class SkinPrimitive : public FieldPrimitive {
 
   private:
     std::vector<SkinRegionField> regions_;
-    std::vector<std::vector<int>> groups_;
     std::shared_ptr<const InternalField> internal_;
     double minThicknessMm_, maxReachMm_;
     Aabb bounds_;
@@ -109,12 +110,10 @@ double skinInternalMarginMm(double bandMarginMm);
 /// @brief The skin organ of rig for the pose: internal is the pose's union of bone, tendon and
 /// muscle, built with skinInternalMarginMm(marginMm); bones the pose's bone organ. marginMm: how
 /// far the primitives' bounds reach past the surface (the sampler's band). The rig, `internal` and
-/// `cache` (optional) must outlive the field. placedOut (optional) receives the frame's control
-/// points.
+/// `cache` (optional) must outlive the field.
 OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
                      std::shared_ptr<const InternalField> internal, const OrganField& bones,
                      double marginMm, SkinFitCache* cache = nullptr,
-                     SkinFrameStats* statsOut = nullptr,
-                     std::vector<PlacedSkinPoint>* placedOut = nullptr);
+                     SkinFrameStats* statsOut = nullptr);
 
 } // namespace handvdb
