@@ -24,6 +24,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <random>
 
 using namespace handvdb;
 
@@ -139,6 +140,55 @@ TEST(CurveGeometry, CylinderWrapFollowsTheHelix) {
     }
     // Beyond the cylinder's end: no wrap.
     EXPECT_TRUE(wrapPath(cyl, Vec3(-8, 0, 40), Vec3(8, 0, 40), 0.2).empty());
+}
+
+TEST(CurveField, NearestFirstSearchGivesTheSameUnionAsEveryCapsule) {
+    // Hundreds of capsules (the search over their boxes kicks in at 32), in groups that blend:
+    // the organ's value and gradient must equal the plain evaluation over all of them.
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-30.0, 30.0), radius(0.5, 2.5);
+    std::vector<PosedCurve> curves(12);
+    for (PosedCurve& c : curves) {
+        Vec3 x(u(rng), u(rng), u(rng));
+        for (int k = 0; k < 40; ++k) {
+            c.points.push_back(x);
+            c.radii.push_back(radius(rng));
+            x += Vec3(u(rng), u(rng), u(rng)) * 0.05;
+        }
+    }
+    size_t nearCurves = 0;
+    for (double blend : {0.0, 1.5}) {
+        const OrganField organ = curveOrgan("tendon", curves, 4.0, blend);
+        for (int i = 0; i < 3000; ++i) {
+            const Vec3 p(u(rng), u(rng), u(rng));
+            // Brute force: best and the best of the other curves, among the boxes holding p.
+            double best = OrganField::kFarOutside, second = OrganField::kFarOutside;
+            size_t prim = 0, bestCurve = 0;
+            for (size_t c = 0; c < curves.size(); ++c) {
+                double curveBest = OrganField::kFarOutside;
+                for (size_t k = 0; k + 1 < curves[c].points.size(); ++k, ++prim) {
+                    const FieldPrimitive& f = *organ.primitives()[prim];
+                    if (f.bounds().contains(p)) curveBest = std::min(curveBest, f.value(p));
+                }
+                if (curveBest < best) {
+                    second = best;
+                    best = curveBest;
+                    bestCurve = c;
+                } else {
+                    second = std::min(second, curveBest);
+                }
+            }
+            (void)bestCurve;
+            double expected = best;
+            if (blend > 0 && second < OrganField::kFarOutside) {
+                const double h = std::max(blend - (second - best), 0.0) / blend;
+                expected = best - 0.25 * blend * h * h;
+            }
+            ASSERT_EQ(organ.value(p), expected) << p.transpose() << " blend " << blend;
+            nearCurves += expected < 4.0;
+        }
+    }
+    EXPECT_GT(nearCurves, 300u); // enough points where the capsules decide the value
 }
 
 TEST(CurveField, MuscleVolumeIsPreservedWhenItsLengthChanges) {

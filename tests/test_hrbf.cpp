@@ -96,7 +96,8 @@ TEST(Hrbf, StaysSolvableWithDuplicateAndNearDuplicatePoints) {
     Hrbf h;
     ASSERT_NO_THROW(h = Hrbf::fit(p, n));
     EXPECT_EQ(h.size(), 60u);
-    for (int i = 0; i < 60; ++i) EXPECT_NEAR(h.value(p[i]), 0.0, 1e-7);
+    for (int i = 0; i < 60; ++i)
+        EXPECT_NEAR(h.value(p[i]), 0.0, 1e-7);
 }
 
 TEST(Hrbf, RefusesTooFewPoints) {
@@ -141,5 +142,50 @@ TEST(HrbfMyoHand, EveryHandBoneWithinTargets) {
         std::printf("%-10s vertices %5zu centres %3zu mean %.3f p95 %.3f max %.3f mm\n",
                     bone.name.c_str(), s.vertices, s.centres, s.meanErrorMm, s.p95ErrorMm,
                     s.maxErrorMm);
+    }
+}
+
+TEST(Hrbf, SinglePrecisionAgreesWithDoubleAndIsExactNearTheSurface) {
+    std::vector<Vec3> p, n;
+    ellipsoidPoints(Vec3(20, 8, 6), 200, p, n);
+    const Hrbf h = Hrbf::fit(p, n);
+#if defined(__AVX2__) && defined(__FMA__)
+    EXPECT_TRUE(h.singlePrecision()); // a well-conditioned fit: float is accurate enough
+#endif
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    size_t nearSurface = 0;
+    for (int i = 0; i < 20000; ++i) {
+        // Points up to 20 mm from the ellipsoid, through its inside.
+        const Vec3 x(u(rng) * 40, u(rng) * 28, u(rng) * 26);
+        Vec3 g, gd;
+        const double f = h.valueAndGradient(x, g);
+        const double fd = h.valueAndGradientDouble(x, gd);
+        ASSERT_NEAR(f, fd, 0.01) << x.transpose();
+        ASSERT_NEAR((g - gd).norm(), 0.0, 0.01 * std::max(1.0, gd.norm()));
+        EXPECT_EQ(h.value(x), f);
+        if (std::abs(fd) < 0.04) {
+            ++nearSurface;
+            EXPECT_EQ(f, fd); // the zero set and its surroundings are the double-precision HRBF's
+            EXPECT_EQ(g, gd);
+        }
+    }
+    EXPECT_GT(nearSurface, 0u);
+}
+
+TEST(Hrbf, IllConditionedFitKeepsDoublePrecision) {
+    // Large coefficients (points almost on a plane with alternating normals tilts) cancel badly
+    // in float: whatever the kernel chosen, values must match the double loop within 0.01 mm.
+    std::vector<Vec3> p, n;
+    for (int i = 0; i < 12; ++i)
+        for (int j = 0; j < 12; ++j) {
+            p.emplace_back(i * 5.0, j * 5.0, 1e-3 * ((i + j) % 2));
+            n.push_back(Vec3(0.02 * ((i % 3) - 1), 0.02 * ((j % 3) - 1), 1.0).normalized());
+        }
+    const Hrbf h = Hrbf::fit(p, n);
+    for (int i = 0; i < 500; ++i) {
+        const Vec3 x(0.13 * i, 0.11 * i, 0.03 * (i % 40) - 0.6);
+        Vec3 g, gd;
+        EXPECT_NEAR(h.valueAndGradient(x, g), h.valueAndGradientDouble(x, gd), 0.01);
     }
 }

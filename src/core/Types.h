@@ -49,6 +49,8 @@ struct Aabb {
     }
     Vec3 center() const { return 0.5 * (lo + hi); }
     Vec3 extent() const { return hi - lo; }
+    /// Euclidean distance from p to the box (0 inside).
+    double distance(const Vec3& p) const { return (lo - p).cwiseMax(p - hi).cwiseMax(0.0).norm(); }
     /// Bounds of this box after a rigid transform (the box of the 8 moved corners).
     Aabb transformed(const Rigid& t) const {
         Aabb b;

@@ -1,5 +1,6 @@
 #include "field/Field.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace handvdb {
@@ -27,6 +28,53 @@ OrganField::OrganField(std::string name, std::vector<FieldPrimitivePtr> primitiv
     for (const auto& prim : primitives_)
         bounds_.expand(prim->bounds());
     buildIndex();
+    buildBvh();
+}
+
+void OrganField::buildBvh() {
+    constexpr size_t kMinPrimitives = 32; // below this the cell index alone is as fast
+    constexpr uint32_t kLeafSize = 4;
+    if (primitives_.size() < kMinPrimitives) return;
+    for (const auto& prim : primitives_)
+        if (!prim->isDistanceBound()) return;
+    bvhOrder_.resize(primitives_.size());
+    std::vector<Vec3> centres(primitives_.size());
+    for (uint32_t i = 0; i < primitives_.size(); ++i) {
+        bvhOrder_[i] = i;
+        centres[i] = primitives_[i]->surfaceBounds().center();
+    }
+    // Median split along the longest axis of the centres, depth first: a node's left child is
+    // the next node in bvh_.
+    auto build = [&](auto& self, uint32_t first, uint32_t count) -> uint32_t {
+        const uint32_t index = uint32_t(bvh_.size());
+        bvh_.emplace_back();
+        BvhNode node;
+        Aabb centreBox;
+        for (uint32_t k = first; k < first + count; ++k) {
+            const FieldPrimitive& prim = *primitives_[bvhOrder_[k]];
+            node.surface.expand(prim.surfaceBounds());
+            node.reach.expand(prim.bounds());
+            centreBox.expand(centres[bvhOrder_[k]]);
+        }
+        if (count <= kLeafSize) {
+            node.first = first;
+            node.count = count;
+        } else {
+            int axis = 0;
+            centreBox.extent().maxCoeff(&axis);
+            const uint32_t half = count / 2;
+            auto begin = bvhOrder_.begin() + first;
+            std::nth_element(begin, begin + half, begin + count, [&](uint32_t a, uint32_t b) {
+                return centres[a][axis] < centres[b][axis] ||
+                       (centres[a][axis] == centres[b][axis] && a < b);
+            });
+            self(self, first, half);
+            node.right = self(self, first + half, count - half);
+        }
+        bvh_[index] = node;
+        return index;
+    };
+    build(build, 0, uint32_t(primitives_.size()));
 }
 
 void OrganField::buildIndex() {
@@ -83,22 +131,6 @@ void OrganField::buildIndex() {
     }
 }
 
-template <class Visit> void OrganField::forEachCandidate(const Vec3& p, Visit visit) const {
-    if (cellStart_.empty()) return;
-    int cell[3];
-    for (int a = 0; a < 3; ++a) {
-        const double u = std::floor((p[a] - indexLo_[a]) / cellMm_);
-        if (!(u >= 0 && u < dims_[a])) return; // outside every primitive's box (or NaN)
-        cell[a] = int(u);
-    }
-    const size_t c = (size_t(cell[2]) * dims_[1] + cell[1]) * dims_[0] + cell[0];
-    for (uint32_t k = cellStart_[c]; k < cellStart_[c + 1]; ++k) {
-        const uint32_t i = cellPrimitives_[k];
-        const FieldPrimitive& prim = *primitives_[i];
-        if (prim.bounds().contains(p)) visit(prim, groups_[i]);
-    }
-}
-
 namespace {
 
 // Polynomial smooth minimum (quadratic) of a <= b with radius k, and the weight of b's gradient.
@@ -110,24 +142,63 @@ double smoothMin(double a, double b, double k, double* weightB) {
 
 } // namespace
 
+void OrganField::consider(const Vec3& p, uint32_t i, Nearest& n, uint32_t& bestGroup) const {
+    const FieldPrimitive& prim = *primitives_[i];
+    const uint32_t group = groups_[i];
+    const double v = prim.value(p);
+    if (v < n.best) {
+        if (!n.bestPrim || group != bestGroup) {
+            n.second = n.best;
+            n.secondPrim = n.bestPrim;
+        }
+        n.best = v;
+        n.bestPrim = &prim;
+        bestGroup = group;
+    } else if (v < n.second && group != bestGroup) {
+        n.second = v;
+        n.secondPrim = &prim;
+    }
+}
+
 OrganField::Nearest OrganField::nearest(const Vec3& p) const {
+    if (!bvh_.empty()) return nearestByBvh(p);
     Nearest n;
     uint32_t bestGroup = 0;
-    forEachCandidate(p, [&](const FieldPrimitive& prim, uint32_t group) {
-        const double v = prim.value(p);
-        if (v < n.best) {
-            if (!n.bestPrim || group != bestGroup) {
-                n.second = n.best;
-                n.secondPrim = n.bestPrim;
+    forEachCandidate(p, [&](uint32_t i) { consider(p, i, n, bestGroup); });
+    return n;
+}
+
+OrganField::Nearest OrganField::nearestByBvh(const Vec3& p) const {
+    Nearest n;
+    uint32_t bestGroup = 0;
+    // A primitive at least this much above the best can neither attain the minimum nor enter the
+    // smooth minimum (whose weight is zero beyond the blend radius); outside its surface box its
+    // value is at least the box's distance (inside, it can be anything down to minus its radius).
+    const double slack = blendRadiusMm_;
+    auto prunable = [&](const Aabb& surface) {
+        const double d = surface.distance(p);
+        return d > 0 && d >= n.best + slack;
+    };
+    uint32_t stack[64];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+        const uint32_t index = stack[--top];
+        const BvhNode& node = bvh_[index];
+        if (!node.reach.contains(p) || prunable(node.surface)) continue;
+        if (node.count > 0) {
+            for (uint32_t k = node.first; k < node.first + node.count; ++k) {
+                const uint32_t i = bvhOrder_[k];
+                if (primitives_[i]->bounds().contains(p)) consider(p, i, n, bestGroup);
             }
-            n.best = v;
-            n.bestPrim = &prim;
-            bestGroup = group;
-        } else if (v < n.second && group != bestGroup) {
-            n.second = v;
-            n.secondPrim = &prim;
+            continue;
         }
-    });
+        // Nearer child first (pushed last), so that the best drops early and prunes more.
+        const uint32_t left = index + 1, right = node.right;
+        const bool leftFirst = bvh_[left].surface.distance(p) <= bvh_[right].surface.distance(p);
+        stack[top++] = leftFirst ? right : left;
+        stack[top++] = leftFirst ? left : right;
+    }
     return n;
 }
 

@@ -9,6 +9,7 @@
 
 #include "core/Types.h"
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -27,6 +28,12 @@ class FieldPrimitive {
     virtual double value(const Vec3& pWorld) const = 0;
     /// Gradient of value(); the default uses central differences of 1e-4 mm.
     virtual Vec3 gradient(const Vec3& pWorld) const;
+    /// Bounds of the zero set alone (bounds() without the margin around it).
+    virtual Aabb surfaceBounds() const { return bounds(); }
+    /// True when, outside surfaceBounds(), value(p) is never less than the distance from p to them
+    /// (an exact or conservative distance, such as a capsule's): OrganField then skips the
+    /// primitive wherever a nearer one already decides the minimum.
+    virtual bool isDistanceBound() const { return false; }
 };
 
 using FieldPrimitivePtr = std::shared_ptr<const FieldPrimitive>;
@@ -63,6 +70,13 @@ class OrganField {
     Vec3 gradient(const Vec3& pWorld) const;
     double blendRadiusMm() const { return blendRadiusMm_; }
 
+    /// Calls visit(i, v) for every primitive i whose bounds contain p, with v its value at p:
+    /// the terms of value()'s minimum, for callers that need them per primitive (the skin splits
+    /// the bones by digit).
+    template <class Visit> void forEachPrimitiveValue(const Vec3& p, Visit visit) const {
+        forEachCandidate(p, [&](uint32_t i) { visit(i, primitives_[i]->value(p)); });
+    }
+
     /// Returned by value() where no primitive reaches: "far outside".
     static constexpr double kFarOutside = 1.0e6;
 
@@ -77,13 +91,45 @@ class OrganField {
     // Spatial index: cells of cellMm_ from indexLo_, cellStart_[c]..cellStart_[c+1] into
     // cellPrimitives_.
     void buildIndex();
-    template <class Visit> void forEachCandidate(const Vec3& p, Visit visit) const;
+    // Calls visit(i) for every primitive i whose bounds contain p.
+    template <class Visit> void forEachCandidate(const Vec3& p, Visit visit) const {
+        if (cellStart_.empty()) return;
+        int cell[3];
+        for (int a = 0; a < 3; ++a) {
+            const double u = std::floor((p[a] - indexLo_[a]) / cellMm_);
+            if (!(u >= 0 && u < dims_[a])) return; // outside every primitive's box (or NaN)
+            cell[a] = int(u);
+        }
+        const size_t c = (size_t(cell[2]) * dims_[1] + cell[1]) * dims_[0] + cell[0];
+        for (uint32_t k = cellStart_[c]; k < cellStart_[c + 1]; ++k) {
+            const uint32_t i = cellPrimitives_[k];
+            if (primitives_[i]->bounds().contains(p)) visit(i);
+        }
+    }
     // The smallest value and the smallest of the other groups, with their primitives.
     struct Nearest {
         double best = kFarOutside, second = kFarOutside;
         const FieldPrimitive *bestPrim = nullptr, *secondPrim = nullptr;
     };
     Nearest nearest(const Vec3& p) const;
+    // Folds primitive i's value at p into n (bestGroup: the group of n.bestPrim).
+    void consider(const Vec3& p, uint32_t i, Nearest& n, uint32_t& bestGroup) const;
+
+    // Organs whose primitives are all distance bounds (tendons, muscles: thousands of capsules)
+    // also get a bounding volume hierarchy over the surface bounds, searched nearest first:
+    // nearest() then evaluates only the primitives that can still attain the minimum (or enter
+    // the smooth minimum), with the same result as evaluating all of them.
+    struct BvhNode {
+        Aabb surface;       // union of the primitives' surfaceBounds()
+        Aabb reach;         // union of their bounds(): no primitive below counts outside it
+        uint32_t first = 0; // leaf: its primitives are bvhOrder_[first, first + count)
+        uint32_t count = 0; // 0 for an inner node: its left child follows it, right is `right`
+        uint32_t right = 0;
+    };
+    void buildBvh();
+    Nearest nearestByBvh(const Vec3& p) const;
+    std::vector<BvhNode> bvh_;
+    std::vector<uint32_t> bvhOrder_;
     Vec3 indexLo_ = Vec3::Zero();
     double cellMm_ = 1.0;
     int dims_[3] = {0, 0, 0};

@@ -4,6 +4,11 @@
 
 #include <Eigen/LU>
 
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define HANDVDB_HRBF_AVX2 1
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -45,21 +50,23 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
     std::vector<Vec3> pts, nrm;
     mergeDuplicates(inCentres, inNormals, duplicateToleranceMm, pts, nrm);
     const size_t n = pts.size();
-    if (n < 4)
-        throw Error("HRBF fit: needs at least 4 distinct points, got " + std::to_string(n));
+    if (n < 4) throw Error("HRBF fit: needs at least 4 distinct points, got " + std::to_string(n));
 
     Hrbf h;
     // Normalise: centre on the centroid, scale by the RMS radius, so kernel values are O(1).
     Vec3 centroid = Vec3::Zero();
-    for (const Vec3& p : pts) centroid += p;
+    for (const Vec3& p : pts)
+        centroid += p;
     centroid /= double(n);
     double rms = 0.0;
-    for (const Vec3& p : pts) rms += (p - centroid).squaredNorm();
+    for (const Vec3& p : pts)
+        rms += (p - centroid).squaredNorm();
     rms = std::sqrt(rms / double(n));
     h.shift_ = centroid;
     h.scale_ = rms > 0 ? rms : 1.0;
     h.centres_.resize(n);
-    for (size_t i = 0; i < n; ++i) h.centres_[i] = (pts[i] - centroid) / h.scale_;
+    for (size_t i = 0; i < n; ++i)
+        h.centres_[i] = (pts[i] - centroid) / h.scale_;
 
     const Eigen::Index dim = Eigen::Index(4 * n + 4);
     Eigen::MatrixXd A = Eigen::MatrixXd::Zero(dim, dim);
@@ -90,7 +97,8 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
         // Regularisation (Carr et al. 2001): the surface may pass near, not through, noisy
         // points and normals, which keeps it free of wrinkles between centres.
         A(ri, ri) += smoothing;
-        for (int a = 1; a <= 3; ++a) A(ri + a, ri + a) -= smoothing;
+        for (int a = 1; a <= 3; ++a)
+            A(ri + a, ri + a) -= smoothing;
     }
     const Eigen::PartialPivLU<Eigen::MatrixXd> lu(A);
     const Eigen::VectorXd x = lu.solve(rhs);
@@ -106,6 +114,7 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
     }
     h.a_ = x.segment<3>(Eigen::Index(4 * n));
     h.b_ = x(Eigen::Index(4 * n + 3));
+    h.packForSinglePrecision();
     return h;
 }
 
@@ -123,10 +132,117 @@ Hrbf Hrbf::fromCoefficients(std::vector<Vec3> centres, std::vector<double> alpha
     h.b_ = b;
     h.shift_ = shift;
     h.scale_ = scale;
+    h.packForSinglePrecision();
     return h;
 }
 
+namespace {
+constexpr size_t kBlock = 8;                // centres per SIMD block
+constexpr size_t kBlockFloats = 7 * kBlock; // x y z alpha beta(x y z)
+// Single precision must agree with double within this (mm) at the probes: below the fits' own
+// error (0.05-0.2 mm) and 1/50 of a 0.5 mm voxel.
+constexpr double kSinglePrecisionToleranceMm = 0.01;
+// Where single precision reads less than this (mm), the value is computed again in double: the
+// zero set, and everything within 0.04 mm of it, is the double-precision HRBF's (root finding,
+// shadow rays and the fits' interpolation see no rounding noise).
+constexpr double kDoublePrecisionBandMm = 0.05;
+} // namespace
+
+void Hrbf::packForSinglePrecision() {
+    packed_.clear();
+#ifdef HANDVDB_HRBF_AVX2
+    const size_t n = centres_.size();
+    if (n == 0) return;
+    std::vector<float> packed(((n + kBlock - 1) / kBlock) * kBlockFloats, 0.0f);
+    for (size_t k = 0; k < n; ++k) {
+        float* block = &packed[(k / kBlock) * kBlockFloats + k % kBlock];
+        const double values[7] = {centres_[k].x(), centres_[k].y(), centres_[k].z(), alpha_[k],
+                                  beta_[k].x(),    beta_[k].y(),    beta_[k].z()};
+        for (int a = 0; a < 7; ++a)
+            block[a * kBlock] = float(values[a]);
+    }
+    packed_.swap(packed);
+    // Probe both precisions near the surface and out to 16 mm along the normals (where the
+    // skin still reads the bones); large coefficients cancel badly in float.
+    const size_t stride = std::max<size_t>(1, n / 64); // about 64 centres, spread over all
+    for (size_t k = 0; k < n; k += stride) {
+        const Vec3 c = centres_[k] * scale_ + shift_;
+        Vec3 n0;
+        valueAndGradientDouble(c, n0);
+        const Vec3 normal = n0.norm() > 1e-9 ? Vec3(n0.normalized()) : Vec3(Vec3::UnitX());
+        for (double offsetMm : {-1.0, 0.5, 4.0, 16.0}) {
+            const Vec3 p = c + offsetMm * normal;
+            Vec3 gd, gs;
+            const double fd = valueAndGradientDouble(p, gd);
+            const double fs = valueAndGradientSingle(p, gs);
+            if (!(std::abs(fs - fd) <= kSinglePrecisionToleranceMm &&
+                  (gs - gd).norm() <= kSinglePrecisionToleranceMm * std::max(1.0, gd.norm()))) {
+                packed_.clear();
+                return;
+            }
+        }
+    }
+#endif
+}
+
+double Hrbf::valueAndGradientSingle(const Vec3& p, Vec3& gradientOut) const {
+#ifdef HANDVDB_HRBF_AVX2
+    const Vec3 q = (p - shift_) / scale_;
+    const __m256 qx = _mm256_set1_ps(float(q.x())), qy = _mm256_set1_ps(float(q.y())),
+                 qz = _mm256_set1_ps(float(q.z()));
+    // r = r2 / sqrt(r2) from the hardware estimate and one Newton step; r2 is kept off zero so
+    // that the estimate is finite (at a centre d = 0, so every term is zero anyway).
+    const __m256 tiny = _mm256_set1_ps(1e-30f), half = _mm256_set1_ps(0.5f),
+                 threeHalves = _mm256_set1_ps(1.5f), three = _mm256_set1_ps(3.0f);
+    __m256 f = _mm256_setzero_ps(), gx = f, gy = f, gz = f;
+    for (size_t b = 0; b < packed_.size(); b += kBlockFloats) {
+        const float* block = &packed_[b];
+        const __m256 dx = _mm256_sub_ps(qx, _mm256_loadu_ps(block));
+        const __m256 dy = _mm256_sub_ps(qy, _mm256_loadu_ps(block + kBlock));
+        const __m256 dz = _mm256_sub_ps(qz, _mm256_loadu_ps(block + 2 * kBlock));
+        const __m256 alpha = _mm256_loadu_ps(block + 3 * kBlock);
+        const __m256 bx = _mm256_loadu_ps(block + 4 * kBlock);
+        const __m256 by = _mm256_loadu_ps(block + 5 * kBlock);
+        const __m256 bz = _mm256_loadu_ps(block + 6 * kBlock);
+        const __m256 r2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
+        const __m256 r2c = _mm256_max_ps(r2, tiny);
+        __m256 invR = _mm256_rsqrt_ps(r2c);
+        invR = _mm256_mul_ps(invR, _mm256_fnmadd_ps(_mm256_mul_ps(half, r2c),
+                                                    _mm256_mul_ps(invR, invR), threeHalves));
+        const __m256 r = _mm256_mul_ps(r2, invR);
+        const __m256 bd = _mm256_fmadd_ps(bz, dz, _mm256_fmadd_ps(by, dy, _mm256_mul_ps(bx, dx)));
+        // f += alpha r^3 - 3 r (beta . d)
+        f = _mm256_fmadd_ps(r, _mm256_fmsub_ps(alpha, r2, _mm256_mul_ps(three, bd)), f);
+        // grad += 3 [(alpha r - (beta . d) / r) d - r beta]   (the 3 is applied once at the end)
+        const __m256 s = _mm256_fmsub_ps(alpha, r, _mm256_mul_ps(bd, invR));
+        gx = _mm256_fmadd_ps(s, dx, _mm256_fnmadd_ps(r, bx, gx));
+        gy = _mm256_fmadd_ps(s, dy, _mm256_fnmadd_ps(r, by, gy));
+        gz = _mm256_fmadd_ps(s, dz, _mm256_fnmadd_ps(r, bz, gz));
+    }
+    auto sum = [](__m256 v) {
+        alignas(32) float lanes[8];
+        _mm256_store_ps(lanes, v);
+        double total = 0;
+        for (float x : lanes)
+            total += double(x);
+        return total;
+    };
+    gradientOut = a_ + 3.0 * Vec3(sum(gx), sum(gy), sum(gz));
+    return (a_.dot(q) + b_ + sum(f)) * scale_;
+#else
+    return valueAndGradientDouble(p, gradientOut);
+#endif
+}
+
 double Hrbf::valueAndGradient(const Vec3& p, Vec3& gradientOut) const {
+    if (!packed_.empty()) {
+        const double f = valueAndGradientSingle(p, gradientOut);
+        if (std::abs(f) >= kDoublePrecisionBandMm) return f;
+    }
+    return valueAndGradientDouble(p, gradientOut);
+}
+
+double Hrbf::valueAndGradientDouble(const Vec3& p, Vec3& gradientOut) const {
     const Vec3 q = (p - shift_) / scale_;
     double f = a_.dot(q) + b_;
     Vec3 g = a_;
@@ -144,6 +260,11 @@ double Hrbf::valueAndGradient(const Vec3& p, Vec3& gradientOut) const {
 }
 
 double Hrbf::value(const Vec3& p) const {
+    if (!packed_.empty()) {
+        Vec3 g;
+        const double f = valueAndGradientSingle(p, g); // the gradient costs little more
+        if (std::abs(f) >= kDoublePrecisionBandMm) return f;
+    }
     const Vec3 q = (p - shift_) / scale_;
     double f = a_.dot(q) + b_;
     for (size_t k = 0; k < centres_.size(); ++k) {
@@ -162,7 +283,8 @@ Vec3 Hrbf::gradient(const Vec3& p) const {
 
 std::vector<Vec3> Hrbf::centres() const {
     std::vector<Vec3> out(centres_.size());
-    for (size_t k = 0; k < centres_.size(); ++k) out[k] = centres_[k] * scale_ + shift_;
+    for (size_t k = 0; k < centres_.size(); ++k)
+        out[k] = centres_[k] * scale_ + shift_;
     return out;
 }
 
@@ -192,7 +314,8 @@ std::vector<size_t> farthestPointSubset(const std::vector<Vec3>& points, size_t 
     if (points.empty() || count == 0) return chosen;
     count = std::min(count, points.size());
     Vec3 centroid = Vec3::Zero();
-    for (const Vec3& p : points) centroid += p;
+    for (const Vec3& p : points)
+        centroid += p;
     centroid /= double(points.size());
     std::vector<double> d2(points.size());
     size_t first = 0;
@@ -200,7 +323,8 @@ std::vector<size_t> farthestPointSubset(const std::vector<Vec3>& points, size_t 
         if ((points[i] - centroid).squaredNorm() > (points[first] - centroid).squaredNorm())
             first = i;
     chosen.push_back(first);
-    for (size_t i = 0; i < points.size(); ++i) d2[i] = (points[i] - points[first]).squaredNorm();
+    for (size_t i = 0; i < points.size(); ++i)
+        d2[i] = (points[i] - points[first]).squaredNorm();
     while (chosen.size() < count) {
         const size_t next = size_t(std::max_element(d2.begin(), d2.end()) - d2.begin());
         if (d2[next] <= 0) break;
@@ -235,13 +359,15 @@ Hrbf fitHrbfToSurface(const std::vector<Vec3>& vertices, const std::vector<Vec3>
         throw Error("HRBF fit: a bone needs at least 4 distinct vertices, got " +
                     std::to_string(pts.size()));
     Aabb box;
-    for (const Vec3& p : pts) box.expand(p);
+    for (const Vec3& p : pts)
+        box.expand(p);
     // Centres added in one round keep apart so that one bad region does not take the whole round.
     const double roundSpacing = box.extent().norm() / 40.0;
 
     std::vector<size_t> selected = farthestPointSubset(pts, options.initialCentres);
     std::vector<char> isSelected(pts.size(), 0);
-    for (size_t i : selected) isSelected[i] = 1;
+    for (size_t i : selected)
+        isSelected[i] = 1;
     Hrbf hrbf;
     while (true) {
         std::vector<Vec3> c, n;

@@ -9,6 +9,12 @@
 /// f > 0 outside, |grad f| = 1 on the centres, so f is close to a signed distance (in the units of
 /// the points, mm here) near the surface. The 4N+4 system is symmetric indefinite and solved by
 /// LU with partial pivoting. Points are centred and scaled internally for conditioning.
+///
+/// Evaluation runs in single precision, eight centres at a time (AVX2), when that is accurate
+/// (within 0.01 mm; within 0.05 mm of the surface it switches to double, so the zero set is exact):
+/// after a fit (or loading coefficients) both precisions are compared at probe points around the
+/// centres, and an HRBF whose coefficients are too large for float (ill-conditioned fits, e.g.
+/// an open-ended forearm bone) keeps the double-precision loop.
 
 #include "core/Types.h"
 
@@ -38,6 +44,11 @@ class Hrbf {
     /// Value and gradient together (one pass over the centres).
     double valueAndGradient(const Vec3& p, Vec3& gradientOut) const;
 
+    /// True when value() and valueAndGradient() use the single-precision kernel.
+    bool singlePrecision() const { return !packed_.empty(); }
+    /// The double-precision loop whatever singlePrecision() says (reference and fitting).
+    double valueAndGradientDouble(const Vec3& p, Vec3& gradientOut) const;
+
     size_t size() const { return centres_.size(); }
     bool empty() const { return centres_.empty(); }
 
@@ -61,6 +72,12 @@ class Hrbf {
     double b_ = 0.0;
     Vec3 shift_ = Vec3::Zero();
     double scale_ = 1.0;
+
+    // Single precision, in blocks of 8 centres: x[8] y[8] z[8] alpha[8] beta x[8] y[8] z[8]
+    // (padding centres have zero coefficients). Empty: evaluate in double.
+    std::vector<float> packed_;
+    void packForSinglePrecision();
+    double valueAndGradientSingle(const Vec3& p, Vec3& gradientOut) const;
 };
 
 /// @brief Options for fitting an HRBF to a dense surface by greedy centre selection (Carr et al.

@@ -5,9 +5,10 @@ namespace handvdb {
 TaperedCapsulePrimitive::TaperedCapsulePrimitive(const Vec3& a, const Vec3& b, double ra, double rb,
                                                  double marginMm)
     : a_(a), ab_(b - a), ra_(ra), rb_(rb), invLen2_(1.0 / std::max((b - a).squaredNorm(), 1e-18)) {
-    bounds_.expand(a);
-    bounds_.expand(b);
-    bounds_ = bounds_.dilated(std::max(ra, rb) + marginMm);
+    surfaceBounds_.expand(a);
+    surfaceBounds_.expand(b);
+    surfaceBounds_ = surfaceBounds_.dilated(std::max(ra, rb));
+    bounds_ = surfaceBounds_.dilated(marginMm);
 }
 
 double TaperedCapsulePrimitive::value(const Vec3& p) const {

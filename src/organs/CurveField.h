@@ -22,11 +22,15 @@ class TaperedCapsulePrimitive : public FieldPrimitive {
     Aabb bounds() const override { return bounds_; }
     double value(const Vec3& pWorld) const override;
     Vec3 gradient(const Vec3& pWorld) const override;
+    Aabb surfaceBounds() const override { return surfaceBounds_; }
+    /// The value is the distance to the ball of radius r(s) around the axis point a(s), and that
+    /// ball lies in surfaceBounds(): outside them it is at least their distance.
+    bool isDistanceBound() const override { return true; }
 
   private:
     Vec3 a_, ab_;
     double ra_, rb_, invLen2_;
-    Aabb bounds_;
+    Aabb bounds_, surfaceBounds_;
 };
 
 /// @brief The organ `name` made of curves: one TaperedCapsulePrimitive per piece of each curve;

@@ -5,6 +5,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -62,52 +63,83 @@ Vec3 quantised(const Vec3& v, double step) {
 SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
                                  std::vector<Vec3> ownPointsRegion,
                                  std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
-                                 double weightRadiusMm,
-                                 std::shared_ptr<const DigitBoneFields> digits, int chain)
+                                 double weightRadiusMm, int chain)
     : hrbf_(std::move(hrbf)), own_(std::move(ownPointsRegion)),
       ownNormals_(std::move(ownNormalsRegion)), regionFromWorld_(worldFromRegion.inverse()),
-      radiusMm_(weightRadiusMm), digits_(std::move(digits)), chain_(chain) {
-    Aabb box;
+      radiusMm_(weightRadiusMm), chain_(chain) {
     for (const Vec3& p : own_)
-        box.expand(p);
-    worldBounds_ = box.dilated(kInwardReach * radiusMm_).transformed(worldFromRegion);
+        ownBox_.expand(p);
+    worldBounds_ = ownBox_.dilated(kInwardReach * radiusMm_).transformed(worldFromRegion);
 }
 
 double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
     const Vec3 q = regionFromWorld_ * pWorld;
+    // No point's support reaches farther than inward R.
+    const double maxRadius2 = inward * inward * radiusMm_ * radiusMm_;
+    const Vec3 outside = (ownBox_.lo - q).cwiseMax(q - ownBox_.hi).cwiseMax(0.0);
+    if (outside.squaredNorm() >= maxRadius2) return 0.0;
     double w = 0;
     for (size_t k = 0; k < own_.size(); ++k) {
         const Vec3 d = q - own_[k];
+        const double d2 = d.squaredNorm();
+        if (d2 >= maxRadius2) continue;
         // The support reaches R outward and up to kInwardReach R inward, growing smoothly with
         // depth below the point's tangent plane, so that the hand's inside keeps weight.
         const double depth = std::clamp(-d.dot(ownNormals_[k]) / radiusMm_, 0.0, 1.0);
         const double radius =
             radiusMm_ * (1.0 + (inward - 1.0) * depth * depth * (3.0 - 2.0 * depth));
-        const double x = 1.0 - d.squaredNorm() / (radius * radius);
+        const double x = 1.0 - d2 / (radius * radius);
         if (x > 0) w += x * x * x;
     }
     return w;
 }
 
-double SkinRegionField::value(const Vec3& pWorld) const {
+double SkinRegionField::value(const Vec3& pWorld, double contactMm) const {
     Vec3 g;
     const double f = hrbf_->valueAndGradient(regionFromWorld_ * pWorld, g);
     const double gn = g.norm();
-    double v = gn > 1e-3 ? f / gn : f;
-    if (digits_ && chain_ > 0) v = std::max(v, digitContactValue(*digits_, chain_, pWorld));
-    return v;
+    const double v = gn > 1e-3 ? f / gn : f;
+    return chain_ > 0 ? std::max(v, contactMm) : v;
 }
 
 SkinPrimitive::SkinPrimitive(std::vector<SkinRegionField> regions,
-                             std::shared_ptr<const InternalField> internal, double minThicknessMm,
-                             double maxReachMm, double marginMm)
-    : regions_(std::move(regions)), internal_(std::move(internal)), minThicknessMm_(minThicknessMm),
-      maxReachMm_(maxReachMm) {
+                             std::shared_ptr<const InternalField> internal,
+                             std::vector<int> boneDigits, double minThicknessMm, double maxReachMm,
+                             double marginMm)
+    : regions_(std::move(regions)), internal_(std::move(internal)),
+      boneDigits_(std::move(boneDigits)), minThicknessMm_(minThicknessMm), maxReachMm_(maxReachMm) {
+    const OrganField& bones = internal_->organs().at(0);
+    const bool digitsValid =
+        std::all_of(boneDigits_.begin(), boneDigits_.end(), [](int d) { return d >= 0 && d <= 5; });
+    if (boneDigits_.size() != bones.primitives().size() || bones.blendRadiusMm() != 0 ||
+        !digitsValid)
+        throw Error("SkinPrimitive: the internal structure's first organ must be the bones, one "
+                    "primitive per rig bone, without blending");
     bounds_ = internal_->bounds().dilated(maxReachMm_ + marginMm);
 }
 
 double SkinPrimitive::value(const Vec3& p) const {
-    const double inner = internal_->value(p);
+    // One pass over the bones gives their minimum per digit: the bone organ's value and, for the
+    // finger regions, the contact values (digitContactValue), without evaluating a bone twice.
+    const std::vector<OrganField>& organs = internal_->organs();
+    double digitBone[6];
+    std::fill(std::begin(digitBone), std::end(digitBone), OrganField::kFarOutside);
+    organs[0].forEachPrimitiveValue(p, [&](uint32_t i, double v) {
+        double& d = digitBone[boneDigits_[i]];
+        d = std::min(d, v);
+    });
+    double inner = *std::min_element(std::begin(digitBone), std::end(digitBone));
+    for (size_t o = 1; o < organs.size(); ++o)
+        inner = std::min(inner, organs[o].value(p));
+    // digitContactValue for digit c: half the difference to the nearest other digit's bones.
+    auto contact = [&](int c) {
+        double other = OrganField::kFarOutside;
+        for (int d = 1; d <= 5; ++d)
+            if (d != c) other = std::min(other, digitBone[d]);
+        return other >= OrganField::kFarOutside ? -OrganField::kFarOutside
+                                                : 0.5 * (digitBone[c] - other);
+    };
+
     // Far from every organ: outside, whatever the regions say.
     if (inner - maxReachMm_ > 0) return inner - maxReachMm_;
     const double fallback = inner - minThicknessMm_;
@@ -120,8 +152,9 @@ double SkinPrimitive::value(const Vec3& p) const {
         if (!region.bounds().contains(p)) continue;
         const double w = region.weight(p, inward);
         if (w <= 0) continue;
-        sw[region.group()] += w;
-        swf[region.group()] += w * region.value(p);
+        const int g = region.group();
+        sw[g] += w;
+        swf[g] += w * region.value(p, g > 0 ? contact(g) : 0.0);
     }
     double v = OrganField::kFarOutside;
     for (int g = 0; g < 6; ++g)
@@ -214,8 +247,7 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         regions.emplace_back(
             fits[r].hrbf, std::vector<Vec3>(fits[r].points.begin(), fits[r].points.begin() + own),
             std::vector<Vec3>(fits[r].normals.begin(), fits[r].normals.begin() + own),
-            worldFromBone[size_t(region.bone)], skinWeightRadiusMm(region.kind), digits,
-            region.chain);
+            worldFromBone[size_t(region.bone)], skinWeightRadiusMm(region.kind), region.chain);
         if (cache && solved[r]) cache->store(r, fits[r]);
     }
     for (const PlacedSkinPoint& p : placed)
@@ -224,9 +256,12 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
     // reaches it from their surfaces (within the band at voxels of 0.35 mm and more).
     for (const Vec3& p : internal->surfacePoints())
         seeds.push_back(p);
-    OrganField field("skin",
-                     {std::make_shared<SkinPrimitive>(std::move(regions), internal,
-                                                      skin.minThicknessMm, kMaxReachMm, marginMm)});
+    std::vector<int> boneDigits;
+    for (const RigBone& b : rig.bones)
+        boneDigits.push_back(b.digit);
+    OrganField field("skin", {std::make_shared<SkinPrimitive>(
+                                 std::move(regions), internal, std::move(boneDigits),
+                                 skin.minThicknessMm, kMaxReachMm, marginMm)});
     field.setSurfacePoints(std::move(seeds));
     stats.placeSeconds = std::chrono::duration<double>(t1 - t0).count();
     stats.fitSeconds = std::chrono::duration<double>(t2 - t1).count();

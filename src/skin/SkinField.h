@@ -22,30 +22,30 @@ namespace handvdb {
 /// below c's tangent plane, so that the middle of the palm still has weight (and the region's
 /// HRBF, negative there, says "inside"). The HRBF also interpolates the neighbours' points within
 /// R, so wherever its weight is not zero it was fitted there. value(p) = f(q)/|grad f(q)| with q =
-/// regionFromWorld p; for finger and thumb regions at least digitContactValue(p), so that their
-/// skin stops at the mid-surface to the other digits.
+/// regionFromWorld p; for finger and thumb regions at least the digit's contact value (see
+/// digitContactValue), so that their skin stops at the mid-surface to the other digits.
 class SkinRegionField {
   public:
     SkinRegionField(std::shared_ptr<const Hrbf> hrbf, std::vector<Vec3> ownPointsRegion,
                     std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
-                    double weightRadiusMm, std::shared_ptr<const DigitBoneFields> digits,
-                    int chain);
+                    double weightRadiusMm, int chain);
     /// World bounds of the weight's support.
     const Aabb& bounds() const { return worldBounds_; }
     /// Weight at p (world mm); `inward` (1..3) scales how far the support reaches into the hand.
     double weight(const Vec3& pWorld, double inward) const;
-    /// Value at p (world mm).
-    double value(const Vec3& pWorld) const;
+    /// Value at p (world mm); contactMm: digitContactValue of the region's digit at p (ignored for
+    /// palm and wrist regions).
+    double value(const Vec3& pWorld, double contactMm) const;
     /// The blend group: the digit (1-5) of a finger or thumb region, 0 for the palm and wrist.
     int group() const { return chain_; }
 
   private:
     std::shared_ptr<const Hrbf> hrbf_;
     std::vector<Vec3> own_, ownNormals_; // region frame
+    Aabb ownBox_;                        // of own_, region frame
     Rigid regionFromWorld_;
     double radiusMm_;
     Aabb worldBounds_;
-    std::shared_ptr<const DigitBoneFields> digits_;
     int chain_;
 };
 
@@ -56,21 +56,25 @@ class SkinRegionField {
 ///     group_g(p) = (sum_r w_r f_r + eps F) / (sum_r w_r + eps),  F = I(p) - minThicknessMm
 ///     value(p)   = min( max( min_g group_g(p), I(p) - maxReachMm ), I(p) - minThicknessMm )
 ///
-/// I is the internal structure's function (evaluated once per point). Inside a group the regions
-/// blend without creases; where every weight fades, the group falls back to the internal
+/// I is the internal structure's function, evaluated once per point together with the bones'
+/// minimum per digit, from which the finger regions' contact values follow. Inside a group the
+/// regions blend without creases; where every weight fades, the group falls back to the internal
 /// structure moved out by the minimum thickness (no cut surfaces); the reach keeps every surface
 /// near the hand (no blobs far from it) and the minimum thickness encloses every organ.
 class SkinPrimitive : public FieldPrimitive {
   public:
+    /// internal's first organ is the bones, one primitive per rig bone; boneDigits[i] is bone i's
+    /// digit (RigBone::digit: 1-5, 0 for carpals and forearm).
     SkinPrimitive(std::vector<SkinRegionField> regions,
-                  std::shared_ptr<const InternalField> internal, double minThicknessMm,
-                  double maxReachMm, double marginMm);
+                  std::shared_ptr<const InternalField> internal, std::vector<int> boneDigits,
+                  double minThicknessMm, double maxReachMm, double marginMm);
     Aabb bounds() const override { return bounds_; }
     double value(const Vec3& pWorld) const override;
 
   private:
     std::vector<SkinRegionField> regions_;
     std::shared_ptr<const InternalField> internal_;
+    std::vector<int> boneDigits_;
     double minThicknessMm_, maxReachMm_;
     Aabb bounds_;
 };

@@ -28,6 +28,10 @@ using namespace handvdb;
 // sqrt and the division not counted): value() 20, valueAndGradient() 43.
 constexpr double kFlopsPerCentreValue = 20.0;
 constexpr double kFlopsPerCentreValueAndGradient = 43.0;
+// The single-precision kernel (Hrbf.cpp, valueAndGradientSingle) computes value and gradient in
+// one pass: 39 flops per centre counted the same way (the reciprocal square root estimate not
+// counted, its Newton step counted).
+constexpr double kFlopsPerCentreSingle = 39.0;
 
 int threadCount() { return tbb::info::default_concurrency(); }
 
@@ -57,6 +61,7 @@ std::string cpuModel() {
 // Peak double-precision FMA throughput of one core for this build (-march=x86-64-v3, AVX2):
 // 2 FMA units x 4 doubles x 2 flops x clock.
 double peakGflopsPerCore() { return 2.0 * 4.0 * 2.0 * cpuGhz(); }
+double peakSingleGflopsPerCore() { return 2.0 * 8.0 * 2.0 * cpuGhz(); }
 
 // Slope of log(y) against log(x), least squares.
 double logLogSlope(const std::vector<double>& x, const std::vector<double>& y) {
@@ -135,6 +140,8 @@ bench::Registration evalReg("hrbf_eval", [](const bench::Options& opt, nlohmann:
     out["assumed_peak"] = "AVX2 (the build's -march=x86-64-v3): 2 FMA units x 4 doubles x 2 flops x cpu MHz";
     out["flops_per_centre_value"] = kFlopsPerCentreValue;
     out["flops_per_centre_value_and_gradient"] = kFlopsPerCentreValueAndGradient;
+    out["flops_per_centre_single_precision_kernel"] = kFlopsPerCentreSingle;
+    out["assumed_single_precision_peak_gflops_per_core"] = peakSingleGflopsPerCore();
     out["threads_parallel_run"] = threadCount();
     nlohmann::json rows = nlohmann::json::array();
     for (size_t n : sizes) {
@@ -146,9 +153,17 @@ bench::Registration evalReg("hrbf_eval", [](const bench::Options& opt, nlohmann:
         const std::vector<Vec3> q = queryPoints(m);
         const int repeats = opt.quick ? 1 : 5;
         double sink = 0;
-        double sValue, sBoth, sParallel;
+        double sValue, sBoth, sDouble, sParallel;
         {
             const tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+            sDouble = bench::bestSeconds(
+                [&] {
+                    for (const Vec3& p : q) {
+                        Vec3 g;
+                        sink += h.valueAndGradientDouble(p, g) + g.x();
+                    }
+                },
+                repeats);
             sValue = bench::bestSeconds([&] { for (const Vec3& p : q) sink += h.value(p); }, repeats);
             sBoth = bench::bestSeconds(
                 [&] {
@@ -172,9 +187,17 @@ bench::Registration evalReg("hrbf_eval", [](const bench::Options& opt, nlohmann:
             repeats);
         const double visits = double(m) * double(h.size());
         const double nsValue = sValue / visits * 1e9, nsBoth = sBoth / visits * 1e9;
+        const double nsDouble = sDouble / visits * 1e9;
+        const double singlePeak = peakSingleGflopsPerCore();
         const double nsParallelPerCore = sParallel * threadCount() / visits * 1e9;
         rows.push_back({{"centres", h.size()},
                         {"evaluations", m},
+                        {"single_precision_kernel", h.singlePrecision()},
+                        {"double_loop_value_and_gradient_ns_per_centre", nsDouble},
+                        {"double_loop_fraction_of_double_peak",
+                         peak > 0 ? kFlopsPerCentreValueAndGradient / nsDouble / peak : 0.0},
+                        {"single_thread_value_and_gradient_fraction_of_single_peak",
+                         singlePeak > 0 ? kFlopsPerCentreSingle / nsBoth / singlePeak : 0.0},
                         {"single_thread_value_ns_per_centre", nsValue},
                         {"single_thread_value_and_gradient_ns_per_centre", nsBoth},
                         {"parallel_value_and_gradient_ns_per_centre_per_core", nsParallelPerCore},
