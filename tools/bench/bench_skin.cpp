@@ -9,6 +9,8 @@
 #include "pipeline/Prepare.h"
 #include "volume/NarrowBandSampler.h"
 
+#include <tbb/global_control.h>
+
 #include <chrono>
 #include <filesystem>
 
@@ -71,5 +73,46 @@ bench::Registration reg("skin", [](const bench::Options& opt, nlohmann::json& ou
         myo.myohandTendons = opt.dataDir + "/tendons.json";
         out["myohand"] = benchHand(prepareRig(myo).rig, samples, opt.quick);
     }
+});
+// Cost of one evaluation of the skin's function and of the internal structure under it, single
+// thread, at the centres of every third voxel of the rest pose's skin band at 1 mm (the points
+// the sampler visits).
+bench::Registration evalReg("skin_eval", [](const bench::Options&, nlohmann::json& out) {
+    PrepareOptions builtin;
+    builtin.skin = "builtin";
+    const Rig rig = prepareRig(builtin).rig;
+    const Pose pose = restPose(rig);
+    FrameOptions frame;
+    frame.voxelSizeMm = 1.0;
+    const auto organs = organFields(rig, pose, frameMarginMm(frame));
+    const OrganField& skin = organs.back().second;
+    NarrowBandOptions nb;
+    nb.voxelSizeMm = 1.0;
+    const auto grid = sampleNarrowBand(skin, skin.surfacePoints(), "skin", nb);
+    std::vector<Vec3> points;
+    size_t k = 0;
+    for (auto it = grid->tree().cbeginValueOn(); it; ++it)
+        if (k++ % 3 == 0)
+            points.emplace_back(it.getCoord().x(), it.getCoord().y(), it.getCoord().z());
+    const auto internal = skinInternalField(rig, worldFromBone(rig, pose), frameMarginMm(frame));
+    const tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    double sink = 0;
+    auto microseconds = [&](auto&& f) {
+        const double s = bench::bestSeconds(
+            [&] {
+                for (const Vec3& p : points)
+                    sink += f(p);
+            },
+            3);
+        return s / double(points.size()) * 1e6;
+    };
+    out["points"] = points.size();
+    out["skin_us_per_evaluation"] = microseconds([&](const Vec3& p) { return skin.value(p); });
+    out["internal_us_per_evaluation"] =
+        microseconds([&](const Vec3& p) { return internal->value(p); });
+    for (const OrganField& o : internal->organs())
+        out["internal_" + o.name() + "_us_per_evaluation"] =
+            microseconds([&](const Vec3& p) { return o.value(p); });
+    out["checksum"] = sink;
 });
 } // namespace
