@@ -186,6 +186,14 @@ TEST(CurveField, NearestFirstSearchGivesTheSameUnionAsEveryCapsule) {
             }
             ASSERT_EQ(organ.value(p), expected) << p.transpose() << " blend " << blend;
             nearCurves += expected < 4.0;
+            // Below a bound (the other organs' minimum): exact under it, above it otherwise.
+            for (double below : {-1.0, 0.5, 2.0, 6.0}) {
+                const double v = organ.valueBelow(p, below);
+                if (expected < below)
+                    ASSERT_EQ(v, expected);
+                else
+                    ASSERT_GE(v, below);
+            }
         }
     }
     EXPECT_GT(nearCurves, 300u); // enough points where the capsules decide the value

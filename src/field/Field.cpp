@@ -161,23 +161,26 @@ void OrganField::consider(const Vec3& p, uint32_t i, Nearest& n, uint32_t& bestG
 }
 
 OrganField::Nearest OrganField::nearest(const Vec3& p) const {
-    if (!bvh_.empty()) return nearestByBvh(p);
+    if (!bvh_.empty()) return nearestByBvh(p, kFarOutside);
     Nearest n;
     uint32_t bestGroup = 0;
     forEachCandidate(p, [&](uint32_t i) { consider(p, i, n, bestGroup); });
     return n;
 }
 
-OrganField::Nearest OrganField::nearestByBvh(const Vec3& p) const {
+OrganField::Nearest OrganField::nearestByBvh(const Vec3& p, double belowMm) const {
     Nearest n;
     uint32_t bestGroup = 0;
     // A primitive at least this much above the best can neither attain the minimum nor enter the
     // smooth minimum (whose weight is zero beyond the blend radius); outside its surface box its
     // value is at least the box's distance (inside, it can be anything down to minus its radius).
+    // Against the caller's bound twice the radius: then whenever the result is below the bound
+    // every primitive that shapes it was visited, and otherwise the result stays above it.
     const double slack = blendRadiusMm_;
+    const double cap = belowMm + 2.0 * slack;
     auto prunable = [&](const Aabb& surface) {
         const double d = surface.distance(p);
-        return d > 0 && d >= n.best + slack;
+        return d > 0 && d >= std::min(n.best + slack, cap);
     };
     uint32_t stack[64];
     int top = 0;
@@ -200,6 +203,14 @@ OrganField::Nearest OrganField::nearestByBvh(const Vec3& p) const {
         stack[top++] = leftFirst ? left : right;
     }
     return n;
+}
+
+double OrganField::valueBelow(const Vec3& p, double belowMm) const {
+    if (bvh_.empty()) return value(p);
+    const Nearest n = nearestByBvh(p, belowMm);
+    if (blendRadiusMm_ > 0 && n.secondPrim)
+        return smoothMin(n.best, n.second, blendRadiusMm_, nullptr);
+    return n.best;
 }
 
 double OrganField::value(const Vec3& p) const {

@@ -65,6 +65,10 @@ class OrganField {
     /// none does. A uniform grid of cells over the bounds lists the primitives each cell
     /// overlaps, so a point only tests the primitives near it.
     double value(const Vec3& pWorld) const;
+    /// value(p) where that is below `belowMm`; elsewhere some value >= belowMm. A union of organs
+    /// passes the minimum of the organs already evaluated, and this organ skips the primitives
+    /// that cannot beat it.
+    double valueBelow(const Vec3& pWorld, double belowMm) const;
     /// Gradient of value(): of the primitive that attains the minimum, blended with the second
     /// nearest inside the smooth-minimum zone (zero vector when no primitive contains p).
     Vec3 gradient(const Vec3& pWorld) const;
@@ -127,7 +131,7 @@ class OrganField {
         uint32_t right = 0;
     };
     void buildBvh();
-    Nearest nearestByBvh(const Vec3& p) const;
+    Nearest nearestByBvh(const Vec3& p, double belowMm) const;
     std::vector<BvhNode> bvh_;
     std::vector<uint32_t> bvhOrder_;
     Vec3 indexLo_ = Vec3::Zero();

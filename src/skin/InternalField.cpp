@@ -10,7 +10,7 @@ InternalField::InternalField(std::vector<OrganField> organs) : organs_(std::move
 double InternalField::value(const Vec3& p) const {
     double v = OrganField::kFarOutside;
     for (const OrganField& o : organs_)
-        v = std::min(v, o.value(p));
+        v = std::min(v, o.valueBelow(p, v));
     return v;
 }
 

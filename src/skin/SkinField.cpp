@@ -130,7 +130,7 @@ double SkinPrimitive::value(const Vec3& p) const {
     });
     double inner = *std::min_element(std::begin(digitBone), std::end(digitBone));
     for (size_t o = 1; o < organs.size(); ++o)
-        inner = std::min(inner, organs[o].value(p));
+        inner = std::min(inner, organs[o].valueBelow(p, inner));
     // digitContactValue for digit c: half the difference to the nearest other digit's bones.
     auto contact = [&](int c) {
         double other = OrganField::kFarOutside;
