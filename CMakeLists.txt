@@ -12,6 +12,15 @@ option(HANDVDB_NATIVE "Optimise for the build machine's CPU (AVX2 + FMA, x86-64-
 option(HANDVDB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(HANDVDB_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only, see docs/errors.md)" OFF)
 option(HANDVDB_BENCH "Build handvdb-bench" ON)
+# Unity build: each compiler run takes several source files, so that OpenVDB, Eigen, TBB and
+# nlohmann-json are parsed once per batch instead of once per file (the build's largest cost,
+# docs/performance.md "Build time"). File-local helpers must therefore have unique names within
+# a target; `-DHANDVDB_UNITY=OFF` compiles file by file.
+option(HANDVDB_UNITY "Compile each target in batches of source files (unity build)" ON)
+if(HANDVDB_UNITY)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
@@ -71,7 +80,21 @@ target_compile_definitions(handvdb_tests PRIVATE
   HANDVDB_CLI="$<TARGET_FILE:handvdb>")
 add_dependencies(handvdb_tests handvdb)
 include(GoogleTest)
-gtest_discover_tests(handvdb_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+if(HANDVDB_SANITIZE)
+  # Under the sanitizers the suite runs as a few processes, each taking every Nth test (GoogleTest
+  # sharding), instead of one process per test: what a test file builds once per process (a rig,
+  # an anatomy) is then built once per shard, not once per test, and ASan makes each build about
+  # ten times slower (docs/errors.md, "Sanitizers").
+  set(HANDVDB_TEST_SHARDS 6 CACHE STRING "Processes the sanitized suite is split into")
+  math(EXPR lastShard "${HANDVDB_TEST_SHARDS} - 1")
+  foreach(shard RANGE ${lastShard})
+    add_test(NAME handvdb_tests_shard_${shard} COMMAND handvdb_tests)
+    set_tests_properties(handvdb_tests_shard_${shard} PROPERTIES TIMEOUT 2400 ENVIRONMENT
+      "GTEST_TOTAL_SHARDS=${HANDVDB_TEST_SHARDS};GTEST_SHARD_INDEX=${shard}")
+  endforeach()
+else()
+  gtest_discover_tests(handvdb_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endif()
 
 if(HANDVDB_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -1,10 +1,18 @@
 #pragma once
-// Shared helpers for the tests: where the real data is, and temporary folders.
+// Shared helpers for the tests: where the real data is, temporary folders, files, the CLI.
+#include "io/RigFile.h"
+#include "skeleton/DefaultHand.h"
+#include "skeleton/Rig.h"
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
+#include <sys/wait.h>
 #include <unistd.h>
 
 namespace handvdb::test {
@@ -44,5 +52,54 @@ inline double sanitizedVoxel(double voxelMm, double sanitizedVoxelMm) {
 
 inline std::string sourceDir() { return HANDVDB_SOURCE_DIR; }
 inline std::string cliPath() { return HANDVDB_CLI; }
+
+/// The file's bytes; empty when it cannot be read.
+inline std::string slurp(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+/// Writes TEXT as the whole file (bytes as given).
+inline void writeText(const std::string& path, const std::string& text) {
+    std::ofstream(path, std::ios::binary) << text;
+}
+
+/// Number of '\n' in S.
+inline size_t lineCount(const std::string& s) { return size_t(std::count(s.begin(), s.end(), '\n')); }
+
+/// Runs `handvdb ARGS` through the shell with stdout and stderr redirected to the two files
+/// (`/dev/null` to drop one); returns the exit code, -1 when it did not exit normally.
+inline int runCli(const std::string& args, const std::string& outFile, const std::string& errFile) {
+    const int rc = std::system((cliPath() + " " + args + " >" + outFile + " 2>" + errFile).c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+struct CliResult {
+    int exitCode = -1;
+    std::string out, err;
+};
+
+/// Runs `handvdb ARGS` and returns its exit code, stdout and stderr (kept in DIR/cli_out.txt and
+/// DIR/cli_err.txt).
+inline CliResult runCliCaptured(const std::string& args, const std::string& dir) {
+    CliResult r;
+    r.exitCode = runCli(args, dir + "/cli_out.txt", dir + "/cli_err.txt");
+    r.out = slurp(dir + "/cli_out.txt");
+    r.err = slurp(dir + "/cli_err.txt");
+    return r;
+}
+
+/// rig.json of the built-in hand (bones only, as `handvdb prepare` writes it), written once per
+/// process.
+inline std::string builtinRigFile() {
+    static const std::string path = [] {
+        const std::string dir = scratchDir("builtin_rig");
+        Rig rig = buildRig(buildDefaultHandSkeleton());
+        rig.source = "builtin";
+        writeRigFile(rig, dir + "/rig.json");
+        return dir + "/rig.json";
+    }();
+    return path;
+}
 
 } // namespace handvdb::test

@@ -30,8 +30,6 @@ using namespace handvdb;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 // The built-in hand with its anatomy, rigged once for all tests here.
 const PreparedRig& builtinPrepared() {
     static const PreparedRig prepared = prepareRig(PrepareOptions{});
@@ -333,6 +331,10 @@ TEST(DefaultAnatomy, CommittedSampleMatchesTheGenerator) {
     const std::string path = std::string(HANDVDB_SOURCE_DIR) + "/samples/default_hand/anatomy.json";
     const AnatomyDescription committed = readAnatomyFile(path);
     const AnatomyDescription& generated = builtinPrepared().anatomy;
+    // The sample was written by the Release build (GCC). The sanitizer build (clang) rounds
+    // differently, so the greedy HRBF centre selection of a few bones may pick another vertex and
+    // move the points placed on them by up to about 0.03 mm.
+    const double sampleToleranceMm = test::sanitizedRun() ? 0.05 : 1e-6;
     ASSERT_EQ(committed.curves.size(), generated.curves.size())
         << "regenerate with: handvdb prepare --anatomy-out samples/default_hand/anatomy.json --out "
            "rig.json";
@@ -342,7 +344,7 @@ TEST(DefaultAnatomy, CommittedSampleMatchesTheGenerator) {
         for (size_t k = 0; k < committed.curves[i].path.size(); ++k)
             EXPECT_LT((committed.curves[i].path[k].position - generated.curves[i].path[k].position)
                           .norm(),
-                      1e-6)
+                      sampleToleranceMm)
                 << committed.curves[i].name;
     }
 }
@@ -409,12 +411,24 @@ TEST(DefaultAnatomy, TendonAndMuscleGridsAreValidLevelSets) {
     }
 }
 
+namespace {
+
+// MyoHand's bones with its tendons imported, prepared once per process for the tests below.
+const PreparedRig& myohandPrepared(const std::string& dir) {
+    static const PreparedRig prepared = [&] {
+        PrepareOptions options;
+        options.skeleton = dir + "/bones.obj";
+        options.myohandTendons = dir + "/tendons.json";
+        return prepareRig(options);
+    }();
+    return prepared;
+}
+
+} // namespace
+
 TEST(MyoHandTendons, ImportsEveryPathAndWrapOntoTheRealBones) {
     HANDVDB_REQUIRE_MYOHAND(dir);
-    PrepareOptions options;
-    options.skeleton = dir + "/bones.obj";
-    options.myohandTendons = dir + "/tendons.json";
-    const PreparedRig prepared = prepareRig(options);
+    const PreparedRig& prepared = myohandPrepared(dir);
     const Anatomy& anatomy = prepared.rig.anatomy;
     EXPECT_EQ(anatomy.curves.size(), 39u);
     EXPECT_EQ(anatomy.wraps.size(), 30u);
@@ -490,19 +504,18 @@ double tendonVoxelsDeepInBone(const Rig& rig, const Pose& pose, double voxelMm) 
 
 TEST(DefaultAnatomy, FewerThanOnePercentOfTendonVoxelsAreDeepInBone) {
     const Rig& rig = builtinPrepared().rig;
-    EXPECT_LT(tendonVoxelsDeepInBone(rig, restPose(rig), 0.5), 0.01);
-    EXPECT_LT(tendonVoxelsDeepInBone(rig, fistPose(rig), 0.5), 0.01);
+    const double voxelMm = test::sanitizedVoxel(0.5, 1.0);
+    EXPECT_LT(tendonVoxelsDeepInBone(rig, restPose(rig), voxelMm), 0.01);
+    EXPECT_LT(tendonVoxelsDeepInBone(rig, fistPose(rig), voxelMm), 0.01);
 }
 
 TEST(MyoHandTendons, FewerThanOnePercentOfTendonVoxelsAreDeepInBone) {
     HANDVDB_REQUIRE_MYOHAND(dir);
-    PrepareOptions options;
-    options.skeleton = dir + "/bones.obj";
-    options.myohandTendons = dir + "/tendons.json";
-    const Rig rig = prepareRig(options).rig;
+    const Rig& rig = myohandPrepared(dir).rig;
     // 1 mm voxels keep this test short; the tendons from the elbow make MyoHand's grid large.
-    EXPECT_LT(tendonVoxelsDeepInBone(rig, restPose(rig), 1.0), 0.01);
-    EXPECT_LT(tendonVoxelsDeepInBone(rig, fistPose(rig), 1.0), 0.01);
+    const double voxelMm = test::sanitizedVoxel(1.0, 2.0);
+    EXPECT_LT(tendonVoxelsDeepInBone(rig, restPose(rig), voxelMm), 0.01);
+    EXPECT_LT(tendonVoxelsDeepInBone(rig, fistPose(rig), voxelMm), 0.01);
 }
 
 TEST(DefaultAnatomy, TendonsFollowTheirBonesAndFlexorsShortenInFlexion) {

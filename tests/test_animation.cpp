@@ -36,35 +36,9 @@ namespace fs = std::filesystem;
 
 /// rig.json of the built-in hand in a scratch folder (written once per test process); every test
 /// reads it back so that library and CLI runs use the very same rig.
-std::string rigFile() {
-    static const std::string path = [] {
-        const std::string dir = test::scratchDir("animation_rig");
-        Rig rig = buildRig(buildDefaultHandSkeleton());
-        rig.source = "builtin";
-        writeRigFile(rig, dir + "/rig.json");
-        return dir + "/rig.json";
-    }();
-    return path;
-}
-
 const Rig& rig() {
-    static const Rig r = readRigFile(rigFile());
+    static const Rig r = readRigFile(test::builtinRigFile());
     return r;
-}
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-size_t lineCount(const std::string& s) {
-    return size_t(std::count(s.begin(), s.end(), '\n'));
-}
-
-int runCli(const std::string& args, const std::string& dir) {
-    const int rc = std::system(
-        (test::cliPath() + " " + args + " >" + dir + "/out.txt 2>" + dir + "/err.txt").c_str());
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
 std::string writeJson(const std::string& path, const nlohmann::json& doc) {
@@ -342,12 +316,13 @@ TEST(AnimateSequence, FramesAreByteIdenticalWhateverTheThreadCount) {
         ASSERT_EQ(report.files.size(), 2u);
     }
     for (const std::string name : {"hand_0002.vdb", "hand_0003.vdb"}) {
-        const std::string one = slurp(dirs[0] + "/" + name), two = slurp(dirs[1] + "/" + name);
+        const std::string one = test::slurp(dirs[0] + "/" + name),
+                          two = test::slurp(dirs[1] + "/" + name);
         ASSERT_GT(one.size(), 1000u) << name;
         EXPECT_TRUE(one == two) << name << " differs between 1 and 2 threads";
     }
     // Different frames do differ (the index finger moved).
-    EXPECT_NE(slurp(dirs[0] + "/hand_0002.vdb"), slurp(dirs[0] + "/hand_0003.vdb"));
+    EXPECT_NE(test::slurp(dirs[0] + "/hand_0002.vdb"), test::slurp(dirs[0] + "/hand_0003.vdb"));
 
     // Grids: every organ as a valid level set, plus the density fog grids.
     VdbMetadata meta;
@@ -410,40 +385,41 @@ TEST(AnimateSequence, EveryOrganTheRigHasIsInEveryFrame) {
 TEST(AnimateCli, FramesSubsetWritesExactlyThoseFilesWithMeshesAndRenders) {
     const std::string dir = test::scratchDir("animate_cli_frames");
     const std::string anim = writeJson(dir + "/wave.json", smallWave());
-    ASSERT_EQ(runCli("animate --rig " + rigFile() + " --animation " + anim +
-                         " --voxel 2 --out-dir " + dir +
-                         "/seq --frames 2-3 --meshes --renders "
-                         "palmar --width 64 --height 96 --half",
-                     dir),
+    ASSERT_EQ(test::runCli("animate --rig " + test::builtinRigFile() + " --animation " + anim +
+                               " --voxel 2 --out-dir " + dir +
+                               "/seq --frames 2-3 --meshes --renders "
+                               "palmar --width 64 --height 96 --half",
+                           dir + "/out.txt", dir + "/err.txt"),
               0)
-        << slurp(dir + "/err.txt");
+        << test::slurp(dir + "/err.txt");
     const std::set<std::string> expected = {"hand_0002.vdb",           "hand_0003.vdb",
                                             "meshes/bone_0002.ply",    "meshes/bone_0003.ply",
                                             "renders/palmar_0002.png", "renders/palmar_0003.png"};
     EXPECT_EQ(filesIn(dir + "/seq"), expected);
-    EXPECT_NE(slurp(dir + "/out.txt").find("frames 2-3 of 4"), std::string::npos)
-        << slurp(dir + "/out.txt");
-    EXPECT_EQ(slurp(dir + "/err.txt"), ""); // no warnings, no progress bar off a terminal
+    EXPECT_NE(test::slurp(dir + "/out.txt").find("frames 2-3 of 4"), std::string::npos)
+        << test::slurp(dir + "/out.txt");
+    EXPECT_EQ(test::slurp(dir + "/err.txt"), ""); // no warnings, no progress bar off a terminal
     const PngImage image = readPng(dir + "/seq/renders/palmar_0002.png");
     EXPECT_EQ(image.width, 64);
     EXPECT_EQ(image.height, 96);
     // Half floats: the same grids, smaller file than full floats of the same frame.
-    ASSERT_EQ(runCli("animate --rig " + rigFile() + " --animation " + anim +
-                         " --voxel 2 --out-dir " + dir + "/full --frames 2",
-                     dir),
+    ASSERT_EQ(test::runCli("animate --rig " + test::builtinRigFile() + " --animation " + anim +
+                               " --voxel 2 --out-dir " + dir + "/full --frames 2",
+                           dir + "/out.txt", dir + "/err.txt"),
               0)
-        << slurp(dir + "/err.txt");
+        << test::slurp(dir + "/err.txt");
     EXPECT_EQ(filesIn(dir + "/full"), std::set<std::string>{"hand_0002.vdb"});
     EXPECT_LT(fs::file_size(dir + "/seq/hand_0002.vdb"),
               fs::file_size(dir + "/full/hand_0002.vdb"));
     // A split run writes the same bytes as the whole sequence.
-    ASSERT_EQ(runCli("animate --rig " + rigFile() + " --animation " + anim +
-                         " --voxel 2 --out-dir " + dir + "/all",
-                     dir),
+    ASSERT_EQ(test::runCli("animate --rig " + test::builtinRigFile() + " --animation " + anim +
+                               " --voxel 2 --out-dir " + dir + "/all",
+                           dir + "/out.txt", dir + "/err.txt"),
               0)
-        << slurp(dir + "/err.txt");
+        << test::slurp(dir + "/err.txt");
     EXPECT_EQ(filesIn(dir + "/all").size(), 4u);
-    EXPECT_TRUE(slurp(dir + "/all/hand_0002.vdb") == slurp(dir + "/full/hand_0002.vdb"));
+    EXPECT_TRUE(test::slurp(dir + "/all/hand_0002.vdb") ==
+                test::slurp(dir + "/full/hand_0002.vdb"));
 }
 
 TEST(AnimateCli, StrictRejectsOutOfRangeAnglesAndClampingWarnsOnce) {
@@ -454,12 +430,12 @@ TEST(AnimateCli, StrictRejectsOutOfRangeAnglesAndClampingWarnsOnce) {
         "keyframes": [{"frame": 1, "pose": {}},
                       {"frame": 4, "pose": {"3midph": {"flex": 150}}},
                       {"frame": 5, "pose": {"3midph": {"flex": 150}}}]})"));
-    EXPECT_EQ(runCli("animate --rig " + rigFile() + " --animation " + anim +
-                         " --voxel 2 --out-dir " + dir + "/strict --strict",
-                     dir),
+    EXPECT_EQ(test::runCli("animate --rig " + test::builtinRigFile() + " --animation " + anim +
+                               " --voxel 2 --out-dir " + dir + "/strict --strict",
+                           dir + "/out.txt", dir + "/err.txt"),
               1);
-    const std::string err = slurp(dir + "/err.txt");
-    EXPECT_EQ(lineCount(err), 1u) << err;
+    const std::string err = test::slurp(dir + "/err.txt");
+    EXPECT_EQ(test::lineCount(err), 1u) << err;
     EXPECT_NE(err.find("handvdb: error: "), std::string::npos) << err;
     EXPECT_NE(err.find("3midph (middle PIP)"), std::string::npos) << err;
     EXPECT_NE(err.find("far.json: frame 4"), std::string::npos) << err;
@@ -467,13 +443,13 @@ TEST(AnimateCli, StrictRejectsOutOfRangeAnglesAndClampingWarnsOnce) {
 
     // Without --strict: one warning line for the joint (frames 4 and 5 both exceed 100), even
     // when only frame 3 is written.
-    ASSERT_EQ(runCli("animate --rig " + rigFile() + " --animation " + anim +
-                         " --voxel 2 --out-dir " + dir + "/clamped --frames 3",
-                     dir),
+    ASSERT_EQ(test::runCli("animate --rig " + test::builtinRigFile() + " --animation " + anim +
+                               " --voxel 2 --out-dir " + dir + "/clamped --frames 3",
+                           dir + "/out.txt", dir + "/err.txt"),
               0)
-        << slurp(dir + "/err.txt");
-    const std::string warn = slurp(dir + "/err.txt");
-    EXPECT_EQ(lineCount(warn), 1u) << warn;
+        << test::slurp(dir + "/err.txt");
+    const std::string warn = test::slurp(dir + "/err.txt");
+    EXPECT_EQ(test::lineCount(warn), 1u) << warn;
     EXPECT_NE(warn.find("handvdb: warning: joint 3midph (middle PIP): flex reached 150"),
               std::string::npos)
         << warn;
@@ -488,7 +464,8 @@ TEST(AnimateCli, BadInputIsOneLineAndWritesNothing) {
     const std::string dir = test::scratchDir("animate_cli_errors");
     const std::string anim = writeJson(dir + "/wave.json", smallWave());
     std::ofstream(dir + "/broken.json") << "{\"keyframes\": [";
-    const std::string base = "animate --rig " + rigFile() + " --out-dir " + dir + "/out ";
+    const std::string base =
+        "animate --rig " + test::builtinRigFile() + " --out-dir " + dir + "/out ";
     const std::vector<std::pair<std::string, std::string>> cases = {
         {base + "--animation " + dir + "/nope.json --voxel 2", "nope.json"},
         {base + "--animation " + dir + "/broken.json --voxel 2", "not valid JSON"},
@@ -502,17 +479,19 @@ TEST(AnimateCli, BadInputIsOneLineAndWritesNothing) {
          "norig.json"},
     };
     for (const auto& [args, expected] : cases) {
-        EXPECT_EQ(runCli(args, dir), 1) << args;
-        const std::string err = slurp(dir + "/err.txt");
-        EXPECT_EQ(lineCount(err), 1u) << args << "\n" << err;
+        EXPECT_EQ(test::runCli(args, dir + "/out.txt", dir + "/err.txt"), 1) << args;
+        const std::string err = test::slurp(dir + "/err.txt");
+        EXPECT_EQ(test::lineCount(err), 1u) << args << "\n" << err;
         EXPECT_NE(err.find(expected), std::string::npos) << args << "\n" << err;
     }
     EXPECT_FALSE(fs::exists(dir + "/out"));
     // A missing required option is a parse error (exit 2 from CLI11), also one line.
-    EXPECT_NE(runCli("animate --rig " + rigFile() + " --voxel 2", dir), 0);
-    EXPECT_EQ(lineCount(slurp(dir + "/err.txt")), 1u) << slurp(dir + "/err.txt");
-    EXPECT_EQ(runCli("animate --help", dir), 0);
-    EXPECT_NE(slurp(dir + "/out.txt").find("--frames"), std::string::npos);
+    EXPECT_NE(test::runCli("animate --rig " + test::builtinRigFile() + " --voxel 2",
+                           dir + "/out.txt", dir + "/err.txt"),
+              0);
+    EXPECT_EQ(test::lineCount(test::slurp(dir + "/err.txt")), 1u) << test::slurp(dir + "/err.txt");
+    EXPECT_EQ(test::runCli("animate --help", dir + "/out.txt", dir + "/err.txt"), 0);
+    EXPECT_NE(test::slurp(dir + "/out.txt").find("--frames"), std::string::npos);
 }
 
 TEST(AnimateSequence, AFailingFrameLeavesNoFileOfIts) {

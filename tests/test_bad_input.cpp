@@ -31,15 +31,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-void writeText(const std::string& path, const std::string& text) {
-    std::ofstream(path, std::ios::binary) << text;
-}
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
 /// The message of the handvdb::Error that read() throws; a failure when it throws nothing or
 /// something else.
 std::string errorOf(const std::function<void()>& read) {
@@ -63,23 +54,10 @@ void expectOneLine(const std::string& message, const std::string& file, const st
         << context << ": expected '" << expected << "' in: " << message;
 }
 
-struct CliResult {
-    int exitCode = -1;
-    std::string out, err;
-};
-
-CliResult runCli(const std::string& args, const std::string& dir) {
-    const int rc = std::system(
-        (test::cliPath() + " " + args + " >" + dir + "/cli_out.txt 2>" + dir + "/cli_err.txt")
-            .c_str());
-    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(dir + "/cli_out.txt"),
-            slurp(dir + "/cli_err.txt")};
-}
-
 /// Exit 1, exactly one line on stderr holding every `expected` part.
 void expectCliError(const std::string& args, const std::string& dir,
                     const std::vector<std::string>& expected) {
-    const CliResult r = runCli(args, dir);
+    const test::CliResult r = test::runCliCaptured(args, dir);
     EXPECT_EQ(r.exitCode, 1) << args << "\n" << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << "\n" << r.err;
     for (const std::string& e : expected)
@@ -88,17 +66,6 @@ void expectCliError(const std::string& args, const std::string& dir,
 }
 
 /// rig.json of the built-in bones (no anatomy: quick to sample), once per test process.
-std::string rigFile() {
-    static const std::string path = [] {
-        const std::string dir = test::scratchDir("bad_input_rig");
-        Rig rig = buildRig(buildDefaultHandSkeleton());
-        rig.source = "builtin";
-        writeRigFile(rig, dir + "/rig.json");
-        return dir + "/rig.json";
-    }();
-    return path;
-}
-
 /// A closed tetrahedron (4 vertices, outward) at corner `o`, as an OBJ group; `firstIndex` is
 /// the 1-based index its first vertex gets.
 std::string tetraGroup(const std::string& name, size_t firstIndex, const Vec3& o) {
@@ -145,12 +112,12 @@ TEST(BadInputObj, EveryMalformedLineIsNamed) {
         {"", "no faces found"},
     };
     for (const auto& [text, expected] : cases) {
-        writeText(path, text);
+        test::writeText(path, text);
         expectOneLine(errorOf([&] { readSkeletonObj(path); }), path, expected, text);
     }
     expectOneLine(errorOf([&] { readSkeleton(dir + "/missing.obj"); }), dir + "/missing.obj",
                   "no such file", "missing file");
-    writeText(dir + "/bones.xyz", "v 0 0 0\n");
+    test::writeText(dir + "/bones.xyz", "v 0 0 0\n");
     expectOneLine(errorOf([&] { readSkeleton(dir + "/bones.xyz"); }), dir + "/bones.xyz",
                   "unknown skeleton format", "extension");
 }
@@ -189,7 +156,7 @@ TEST(BadInputStl, BinaryAndAsciiProblemsAreNamed) {
         {"", "neither a binary STL"},
     };
     for (const auto& [bytes, expected] : cases) {
-        writeText(path, bytes);
+        test::writeText(path, bytes);
         expectOneLine(errorOf([&] { readStl(path); }), path, expected, expected);
     }
     fs::create_directories(dir + "/empty_folder");
@@ -201,11 +168,11 @@ TEST(DegenerateGeometry, DuplicateVerticesZeroAndInwardNormalsStillGiveOutwardNo
     const std::string dir = test::scratchDir("degenerate_obj");
     // A tetrahedron whose corner 1 appears twice (v 5 duplicates v 1) and whose file normals are
     // zero at one corner and pointing inward everywhere else.
-    writeText(dir + "/t.obj", "g bone\n"
-                              "v 0 0 0\nv 10 0 0\nv 0 10 0\nv 0 0 10\nv 0 0 0\n"
-                              "vn 1 1 1\nvn -1 0 0\nvn 0 -1 0\nvn 0 0 0\n"
-                              "f 1//1 3//3 2//2\nf 5//1 2//2 4//4\nf 1//1 4//4 3//3\n"
-                              "f 2//2 3//3 4//4\n");
+    test::writeText(dir + "/t.obj", "g bone\n"
+                                    "v 0 0 0\nv 10 0 0\nv 0 10 0\nv 0 0 10\nv 0 0 0\n"
+                                    "vn 1 1 1\nvn -1 0 0\nvn 0 -1 0\nvn 0 0 0\n"
+                                    "f 1//1 3//3 2//2\nf 5//1 2//2 4//4\nf 1//1 4//4 3//3\n"
+                                    "f 2//2 3//3 4//4\n");
     const auto bones = readSkeletonObj(dir + "/t.obj");
     ASSERT_EQ(bones.size(), 1u);
     const TriangleMesh& m = bones[0].mesh;
@@ -230,8 +197,8 @@ TEST(DegenerateGeometry, DuplicateVerticesZeroAndInwardNormalsStillGiveOutwardNo
 TEST(DegenerateGeometry, RiggingRefusesSkeletonsItCannotUseNamingTheFileAndBone) {
     const std::string dir = test::scratchDir("degenerate_rig");
     // Two tetrahedra: 4 vertices each, too few to fit an HRBF.
-    writeText(dir + "/tiny.obj",
-              tetraGroup("radius", 1, Vec3(0, 0, 0)) + tetraGroup("lunate", 5, Vec3(0, -12, 0)));
+    test::writeText(dir + "/tiny.obj", tetraGroup("radius", 1, Vec3(0, 0, 0)) +
+                                           tetraGroup("lunate", 5, Vec3(0, -12, 0)));
     // The built-in hand with one phalanx moved 500 mm away: it touches nothing.
     auto bones = buildDefaultHandSkeleton();
     for (NamedMesh& b : bones)
@@ -245,8 +212,8 @@ TEST(DegenerateGeometry, RiggingRefusesSkeletonsItCannotUseNamingTheFileAndBone)
     };
     for (const auto& [file, expected] : cases) {
         const std::string path = dir + "/" + file;
-        const CliResult r =
-            runCli("prepare --skeleton " + path + " --out " + dir + "/rig.json", dir);
+        const test::CliResult r =
+            test::runCliCaptured("prepare --skeleton " + path + " --out " + dir + "/rig.json", dir);
         EXPECT_EQ(r.exitCode, 1) << file << ": " << r.err;
         EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
         EXPECT_NE(r.err.find("handvdb: error: " + path + ": "), std::string::npos) << r.err;
@@ -262,15 +229,15 @@ TEST(BadInputJson, SyntaxErrorsAndTruncationNameTheFile) {
     const std::string dir = test::scratchDir("bad_json");
     const std::string path = dir + "/x.json";
     for (const std::string text : {"", "{", "{\"a\": [1, 2", "{\"a\": nan}", "[1,]", "\xff\xfe"}) {
-        writeText(path, text);
+        test::writeText(path, text);
         expectOneLine(errorOf([&] { readJsonFile(path); }), path, "not valid JSON", text);
     }
     expectOneLine(errorOf([&] { readJsonFile(dir + "/none.json"); }), dir + "/none.json",
                   "cannot open", "missing");
     // Numbers too large for a double are refused by the parser (nlohmann's out_of_range).
-    writeText(path, R"({"v": 1e999})");
+    test::writeText(path, R"({"v": 1e999})");
     expectOneLine(errorOf([&] { readJsonFile(path); }), path, "number overflow", "1e999");
-    writeText(path, R"({"i": 2.5, "j": -1, "k": "3"})");
+    test::writeText(path, R"({"i": 2.5, "j": -1, "k": "3"})");
     const json d2 = readJsonFile(path);
     expectOneLine(errorOf([&] { JsonCursor(d2, path)["i"].integer(0, 5); }), path,
                   "i: expected a whole number in 0..5, got 2.5", "fraction");
@@ -282,7 +249,7 @@ TEST(BadInputJson, SyntaxErrorsAndTruncationNameTheFile) {
 
 TEST(BadInputJson, RigFileKeysTypesAndStructure) {
     const std::string dir = test::scratchDir("bad_rig");
-    const json good = readJsonFile(rigFile());
+    const json good = readJsonFile(test::builtinRigFile());
     ASSERT_NO_THROW(rigFromJson(good, "rig.json"));
     std::vector<size_t> jointed; // bones moved by a joint
     for (size_t i = 0; i < good["bones"].size(); ++i)
@@ -331,14 +298,14 @@ TEST(BadInputJson, RigFileKeysTypesAndStructure) {
     for (size_t i = 0; i < cases.size(); ++i) {
         json doc = good;
         cases[i].edit(doc);
-        writeText(path, doc.dump());
+        test::writeText(path, doc.dump());
         expectOneLine(errorOf([&] { readRigFile(path); }), path, cases[i].expected,
                       "case " + std::to_string(i));
     }
     // Cut anywhere, the file is refused as JSON.
     const std::string text = good.dump();
     for (size_t cut : {size_t(1), text.size() / 3, text.size() - 2}) {
-        writeText(path, text.substr(0, cut));
+        test::writeText(path, text.substr(0, cut));
         expectOneLine(errorOf([&] { readRigFile(path); }), path, "not valid JSON",
                       "cut at " + std::to_string(cut));
     }
@@ -346,7 +313,7 @@ TEST(BadInputJson, RigFileKeysTypesAndStructure) {
 
 TEST(BadInputJson, PoseAnimationAndAnatomyKeys) {
     const std::string dir = test::scratchDir("bad_pose");
-    const Rig rig = readRigFile(rigFile());
+    const Rig rig = readRigFile(test::builtinRigFile());
     const std::string path = dir + "/x.json";
     const std::vector<std::pair<std::string, std::string>> poses = {
         {R"([1, 2])", "(top level): expected an object, got array"},
@@ -358,7 +325,7 @@ TEST(BadInputJson, PoseAnimationAndAnatomyKeys) {
         {R"({"2proxph": 40})", "2proxph: expected an object, got number"},
     };
     for (const auto& [text, expected] : poses) {
-        writeText(path, text);
+        test::writeText(path, text);
         expectOneLine(errorOf([&] { readPoseFile(rig, path); }), path, expected, text);
     }
     const std::vector<std::pair<std::string, std::string>> animations = {
@@ -376,7 +343,7 @@ TEST(BadInputJson, PoseAnimationAndAnatomyKeys) {
         {R"({"keyframes": [{"frame": 1, "pose": {}}], "loop": true})", "unknown key 'loop'"},
     };
     for (const auto& [text, expected] : animations) {
-        writeText(path, text);
+        test::writeText(path, text);
         expectOneLine(errorOf([&] { readAnimationFile(rig, path); }), path, expected, text);
     }
     const std::string head = R"({"format": "handvdb-anatomy", "version": 1, )";
@@ -404,7 +371,7 @@ TEST(BadInputJson, PoseAnimationAndAnatomyKeys) {
          "wraps[0].axis: must not be zero"},
     };
     for (const auto& [text, expected] : anatomies) {
-        writeText(path, text);
+        test::writeText(path, text);
         expectOneLine(errorOf([&] { readAnatomyFile(path); }), path, expected, text);
     }
     const std::vector<std::pair<std::string, std::string>> myohand = {
@@ -419,7 +386,7 @@ TEST(BadInputJson, PoseAnimationAndAnatomyKeys) {
          "tendons[0].name: expected a string, got number"},
     };
     for (const auto& [text, expected] : myohand) {
-        writeText(path, text);
+        test::writeText(path, text);
         expectOneLine(errorOf([&] { readMyoHandTendons(path); }), path, expected, text);
     }
 }
@@ -442,7 +409,7 @@ TEST(BadInputVdb, TruncatedCorruptAndMissingGridsAreOneLine) {
             }
     const std::string good = dir + "/good.vdb";
     writeVdbFile({grid}, VdbMetadata{}, good, false);
-    const std::string bytes = slurp(good);
+    const std::string bytes = test::slurp(good);
     ASSERT_GT(bytes.size(), 200u);
     std::vector<std::pair<std::string, std::string>> damaged = {
         {"empty.vdb", ""},
@@ -459,7 +426,7 @@ TEST(BadInputVdb, TruncatedCorruptAndMissingGridsAreOneLine) {
     damaged.push_back({"flipped.vdb", flipped});
     for (const auto& [name, content] : damaged) {
         const std::string path = dir + "/" + name;
-        writeText(path, content);
+        test::writeText(path, content);
         // The library: refused or read, never a crash; the CLI: exit 1 and one line, or success.
         const std::string msg = errorOf([&] { readVdbFile(path); });
         if (name != "flipped.vdb") {
@@ -473,7 +440,7 @@ TEST(BadInputVdb, TruncatedCorruptAndMissingGridsAreOneLine) {
         if (name == "magic.vdb" || name == "cut" + std::to_string(bytes.size() / 2) + ".vdb")
             commands.push_back("mesh " + path + " --out-dir " + dir + "/m");
         for (const std::string& cmd : commands) {
-            const CliResult r = runCli(cmd, dir);
+            const test::CliResult r = test::runCliCaptured(cmd, dir);
             if (name == "flipped.vdb" && r.exitCode == 0) continue; // damage may hit no data
             EXPECT_EQ(r.exitCode, 1) << cmd << "\n" << r.err;
             EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << cmd << "\n" << r.err;
@@ -493,16 +460,16 @@ TEST(BadInputVdb, TruncatedCorruptAndMissingGridsAreOneLine) {
 
 TEST(BadInputCli, EachReaderThroughTheCommandLine) {
     const std::string dir = test::scratchDir("bad_cli");
-    const std::string rig = rigFile();
-    writeText(dir + "/bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\ng x\nf 1 2 7\n");
-    writeText(dir + "/bad.stl", "solid s\n vertex 1 2 nan\n");
-    writeText(dir + "/anatomy.json",
-              R"({"format": "handvdb-anatomy", "version": 1, "tendons": 3})");
-    writeText(dir + "/tendons.json", R"({"wraps": {}, "tendons": [{"name": "T"}]})");
-    writeText(dir + "/pose.json", R"({"2proxph": {"flex": true}})");
-    writeText(dir + "/anim.json",
-              R"({"keyframes": [{"frame": 1, "pose": {"wrist": {"abd": "x"}}}]})");
-    writeText(dir + "/rig.json", R"({"format": "handvdb-rig", "version": 1, "hand": {}})");
+    const std::string rig = test::builtinRigFile();
+    test::writeText(dir + "/bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\ng x\nf 1 2 7\n");
+    test::writeText(dir + "/bad.stl", "solid s\n vertex 1 2 nan\n");
+    test::writeText(dir + "/anatomy.json",
+                    R"({"format": "handvdb-anatomy", "version": 1, "tendons": 3})");
+    test::writeText(dir + "/tendons.json", R"({"wraps": {}, "tendons": [{"name": "T"}]})");
+    test::writeText(dir + "/pose.json", R"({"2proxph": {"flex": true}})");
+    test::writeText(dir + "/anim.json",
+                    R"({"keyframes": [{"frame": 1, "pose": {"wrist": {"abd": "x"}}}]})");
+    test::writeText(dir + "/rig.json", R"({"format": "handvdb-rig", "version": 1, "hand": {}})");
     const std::string out = " --out " + dir + "/out.json";
     expectCliError("prepare --skeleton " + dir + "/bad.obj" + out, dir,
                    {dir + "/bad.obj:5: vertex index 7 out of range"});
@@ -532,7 +499,7 @@ TEST(BadInputCli, EachReaderThroughTheCommandLine) {
 
 TEST(ResourceGuards, AbsurdVoxelSizesAreRefusedBeforeAnyWork) {
     const std::string dir = test::scratchDir("guards");
-    const std::string rig = rigFile();
+    const std::string rig = test::builtinRigFile();
     const std::string sample = "sample --rig " + rig + " --out " + dir + "/o.vdb --voxel ";
     expectCliError(sample + "0", dir, {"--voxel must be a positive number"});
     expectCliError(sample + "-1", dir, {"--voxel must be a positive number"});
@@ -541,8 +508,8 @@ TEST(ResourceGuards, AbsurdVoxelSizesAreRefusedBeforeAnyWork) {
     expectCliError(sample + "50", dir, {"coarser than a finger"});
     // 1e-4 mm voxels would need terabytes: refused with the estimate, before allocating.
     expectCliError(sample + "0.0001", dir, {"voxel size 0.0001 mm needs about", "GB", "available"});
-    writeText(dir + "/a.json",
-              R"({"keyframes": [{"frame": 1, "pose": {}}, {"frame": 3, "pose": {}}]})");
+    test::writeText(dir + "/a.json",
+                    R"({"keyframes": [{"frame": 1, "pose": {}}, {"frame": 3, "pose": {}}]})");
     expectCliError("animate --rig " + rig + " --animation " + dir + "/a.json --out-dir " + dir +
                        "/seq --voxel 0.0001",
                    dir, {"needs about", "GB"});

@@ -18,18 +18,13 @@
 namespace handvdb {
 namespace {
 
-std::string slurp(const std::string& path) {
-    std::ifstream in(path);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-int run(const std::string& command) {
+int runShell(const std::string& command) {
     const int rc = std::system(command.c_str());
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
 TEST(Blender, ImportsTheSequenceChecksGridsAndFramesAndMeshesAGrid) {
-    if (run("command -v blender >/dev/null 2>&1") != 0)
+    if (runShell("command -v blender >/dev/null 2>&1") != 0)
         GTEST_SKIP() << "blender is not on PATH (tools/install-deps.sh installs it); skipping the "
                         "Blender import check";
     const std::string dir = test::scratchDir("blender");
@@ -39,18 +34,18 @@ TEST(Blender, ImportsTheSequenceChecksGridsAndFramesAndMeshesAGrid) {
     writeRigFile(prepareRig(prepare).rig, dir + "/rig.json");
     std::ofstream(dir + "/wave.json") << R"({"keyframes": [
         {"frame": 1, "pose": {}}, {"frame": 3, "pose": {"2proxph": {"abd": 20}}}]})";
-    ASSERT_EQ(run(test::cliPath() + " animate --rig " + dir + "/rig.json --animation " + dir +
-                  "/wave.json --voxel 2 --density --out-dir " + dir + "/seq >" + dir +
-                  "/animate.txt 2>&1"),
+    ASSERT_EQ(runShell(test::cliPath() + " animate --rig " + dir + "/rig.json --animation " + dir +
+                       "/wave.json --voxel 2 --density --out-dir " + dir + "/seq >" + dir +
+                       "/animate.txt 2>&1"),
               0)
-        << slurp(dir + "/animate.txt");
+        << test::slurp(dir + "/animate.txt");
 
     const std::string script = test::sourceDir() + "/tests/blender_import_sequence.py";
     const std::string result = dir + "/result.json", log = dir + "/blender.txt";
-    ASSERT_EQ(run("blender -b --factory-startup --python-exit-code 3 --python " + script + " -- " +
-                  dir + "/seq " + result + " >" + log + " 2>&1"),
+    ASSERT_EQ(runShell("blender -b --factory-startup --python-exit-code 3 --python " + script +
+                       " -- " + dir + "/seq " + result + " >" + log + " 2>&1"),
               0)
-        << slurp(log);
+        << test::slurp(log);
     const nlohmann::json r = readJsonFile(result);
 
     // One volume object holding the three files as a sequence.

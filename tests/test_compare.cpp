@@ -28,8 +28,9 @@
 namespace handvdb {
 namespace {
 
-openvdb::FloatGrid::Ptr sphereGrid(double radius, double voxel, const Vec3& center = Vec3::Zero(),
-                                   const std::string& name = "sphere") {
+openvdb::FloatGrid::Ptr sphereLevelSet(double radius, double voxel,
+                                       const Vec3& center = Vec3::Zero(),
+                                       const std::string& name = "sphere") {
     auto g = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
         float(radius), openvdb::Vec3f(float(center.x()), float(center.y()), float(center.z())),
         float(voxel), 3.0f);
@@ -38,9 +39,10 @@ openvdb::FloatGrid::Ptr sphereGrid(double radius, double voxel, const Vec3& cent
 }
 
 /// |p - c| - r with its exact gradient: an exact signed distance.
-class SpherePrimitive : public FieldPrimitive {
+class MarginSpherePrimitive : public FieldPrimitive {
   public:
-    SpherePrimitive(Vec3 c, double r, double margin) : c_(std::move(c)), r_(r), margin_(margin) {}
+    MarginSpherePrimitive(Vec3 c, double r, double margin)
+        : c_(std::move(c)), r_(r), margin_(margin) {}
     Aabb bounds() const override {
         Aabb b;
         b.expand(c_ - Vec3::Constant(r_ + margin_));
@@ -56,20 +58,9 @@ class SpherePrimitive : public FieldPrimitive {
 };
 
 OrganField sphereField(const Vec3& c, double r) {
-    OrganField f("sphere", {std::make_shared<SpherePrimitive>(c, r, 5.0)});
+    OrganField f("sphere", {std::make_shared<MarginSpherePrimitive>(c, r, 5.0)});
     f.setSurfacePoints({c + Vec3(r, 0, 0)});
     return f;
-}
-
-int runCli(const std::string& args, const std::string& outFile, const std::string& errFile) {
-    const int rc =
-        std::system((test::cliPath() + " " + args + " >" + outFile + " 2>" + errFile).c_str());
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path);
-    return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 TEST(MeshDistance, ClosestPointOnTriangleRegions) {
@@ -96,7 +87,7 @@ TEST(MeshDistance, ClosestPointOnTriangleRegions) {
 }
 
 TEST(MeshDistance, EmbreeQueryMatchesBruteForce) {
-    const TriangleMesh mesh = marchingTetrahedra(*sphereGrid(3.0, 0.5));
+    const TriangleMesh mesh = marchingTetrahedra(*sphereLevelSet(3.0, 0.5));
     ASSERT_GT(mesh.triangles.size(), 100u);
     const MeshDistanceQuery query(mesh);
     std::mt19937 rng(7);
@@ -141,7 +132,7 @@ TEST(SurfaceDistance, WeightedStatistics) {
     EXPECT_DOUBLE_EQ(s2.maxMm, 10.0);
     EXPECT_THROW(distanceStats({1, 2}, {1}), Error);
     // Vertex areas add up to the mesh area.
-    const TriangleMesh mesh = marchingTetrahedra(*sphereGrid(3.0, 0.5));
+    const TriangleMesh mesh = marchingTetrahedra(*sphereLevelSet(3.0, 0.5));
     double total = 0;
     for (double a : vertexAreas(mesh))
         total += a;
@@ -149,7 +140,7 @@ TEST(SurfaceDistance, WeightedStatistics) {
 }
 
 TEST(SurfaceDistance, GridComparedWithItselfIsZero) {
-    const auto g = sphereGrid(6.0, 0.4);
+    const auto g = sphereLevelSet(6.0, 0.4);
     const SurfaceComparison c = compareSurfaces(*g, *g);
     EXPECT_GT(c.a.triangles.size(), 1000u);
     for (const DistanceStats* s : {&c.aToBStats, &c.bToAStats, &c.symmetric}) {
@@ -165,7 +156,7 @@ TEST(SurfaceDistance, GridComparedWithItselfIsZero) {
 
 TEST(SurfaceDistance, SphereAndSphereLargerByPoint3MmAtOtherVoxelSize) {
     const double r = 10.0;
-    const auto a = sphereGrid(r, 0.25), b = sphereGrid(r + 0.3, 0.3);
+    const auto a = sphereLevelSet(r, 0.25), b = sphereLevelSet(r + 0.3, 0.3);
     const SurfaceComparison c = compareSurfaces(*a, *b);
     // Marching tetrahedra on exact distances is off by about h^2 / (8 r) < 0.002 mm here.
     for (const DistanceStats* s : {&c.aToBStats, &c.bToAStats, &c.symmetric}) {
@@ -195,7 +186,7 @@ TEST(SurfaceDistance, SphereAndSphereLargerByPoint3MmAtOtherVoxelSize) {
 
 TEST(SurfaceDistance, ShiftedSphereLocatesTheLargestDifference) {
     // B moved by 0.5 mm along +x: the distance is largest on the x axis, about 0.5 mm.
-    const auto a = sphereGrid(6.0, 0.25), b = sphereGrid(6.0, 0.25, Vec3(0.5, 0, 0));
+    const auto a = sphereLevelSet(6.0, 0.25), b = sphereLevelSet(6.0, 0.25, Vec3(0.5, 0, 0));
     const SurfaceComparison c = compareSurfaces(*a, *b);
     EXPECT_NEAR(c.symmetric.maxMm, 0.5, 0.02);
     ASSERT_FALSE(c.largest.empty());
@@ -215,7 +206,7 @@ TEST(HeatMap, ColoursAndImage) {
     EXPECT_LT(lo.r, 60);
     EXPECT_EQ(divergingColor(1, 1), hi); // saturates at the scale
 
-    const TriangleMesh mesh = marchingTetrahedra(*sphereGrid(4.0, 0.5));
+    const TriangleMesh mesh = marchingTetrahedra(*sphereLevelSet(4.0, 0.5));
     const MeshDistanceQuery q(mesh);
     // Red where x > 0, blue where x < 0.
     std::vector<double> values;
@@ -240,13 +231,13 @@ TEST(HeatMap, ColoursAndImage) {
 }
 
 TEST(HeatMap, PlyWithVertexColours) {
-    const TriangleMesh mesh = marchingTetrahedra(*sphereGrid(3.0, 0.5));
+    const TriangleMesh mesh = marchingTetrahedra(*sphereLevelSet(3.0, 0.5));
     std::vector<Rgb> colors(mesh.vertices.size(), Rgb{1, 2, 3});
     colors[0] = Rgb{200, 100, 50};
     const std::string dir = test::scratchDir("compare_ply");
     const std::string path = dir + "/heat.ply";
     writeMeshPlyVertexColors(mesh, colors, path);
-    const std::string s = slurp(path);
+    const std::string s = test::slurp(path);
     const size_t body = s.find("end_header\n");
     ASSERT_NE(body, std::string::npos);
     EXPECT_NE(s.find("element vertex " + std::to_string(mesh.vertices.size())), std::string::npos);
@@ -327,54 +318,54 @@ TEST(SvgPlot, LogLogPanels) {
 
 TEST(CompareCli, SpheresJsonHeatMapsAndErrors) {
     const std::string dir = test::scratchDir("compare_cli");
-    writeVdbFile({sphereGrid(8.0, 0.25)}, {}, dir + "/a.vdb");
-    writeVdbFile({sphereGrid(8.3, 0.4)}, {}, dir + "/b.vdb");
-    ASSERT_EQ(runCli("compare " + dir + "/a.vdb " + dir + "/b.vdb --json", dir + "/out.json",
-                     dir + "/err.txt"),
+    writeVdbFile({sphereLevelSet(8.0, 0.25)}, {}, dir + "/a.vdb");
+    writeVdbFile({sphereLevelSet(8.3, 0.4)}, {}, dir + "/b.vdb");
+    ASSERT_EQ(test::runCli("compare " + dir + "/a.vdb " + dir + "/b.vdb --json", dir + "/out.json",
+                           dir + "/err.txt"),
               0)
-        << slurp(dir + "/err.txt");
-    const nlohmann::json j = nlohmann::json::parse(slurp(dir + "/out.json"));
+        << test::slurp(dir + "/err.txt");
+    const nlohmann::json j = nlohmann::json::parse(test::slurp(dir + "/out.json"));
     ASSERT_EQ(j["grids"].size(), 1u);
     EXPECT_NEAR(j["grids"][0]["symmetric"]["mean_mm"].get<double>(), 0.3, 0.01);
     EXPECT_NEAR(j["grids"][0]["symmetric"]["max_mm"].get<double>(), 0.3, 0.02);
     EXPECT_GT(j["grids"][0]["area_difference_mm2"].get<double>(), 0);
 
-    ASSERT_EQ(runCli("compare " + dir + "/a.vdb " + dir + "/b.vdb --grid sphere --out-dir " + dir +
-                         "/heat --views palmar --width 96 --height 96",
-                     dir + "/out.txt", dir + "/err.txt"),
+    ASSERT_EQ(test::runCli("compare " + dir + "/a.vdb " + dir + "/b.vdb --grid sphere --out-dir " +
+                               dir + "/heat --views palmar --width 96 --height 96",
+                           dir + "/out.txt", dir + "/err.txt"),
               0)
-        << slurp(dir + "/err.txt");
-    const std::string text = slurp(dir + "/out.txt");
+        << test::slurp(dir + "/err.txt");
+    const std::string text = test::slurp(dir + "/out.txt");
     EXPECT_NE(text.find("Hausdorff"), std::string::npos) << text;
     for (const char* f :
          {"comparison.json", "comparison.md", "sphere_a_to_b.ply", "sphere_b_to_a.ply",
           "sphere_a_to_b_palmar.png", "sphere_b_to_a_palmar.png"})
         EXPECT_TRUE(std::filesystem::exists(dir + "/heat/" + f)) << f;
     EXPECT_EQ(readPng(dir + "/heat/sphere_a_to_b_palmar.png").width, 96);
-    EXPECT_NE(slurp(dir + "/heat/comparison.md").find("symmetric"), std::string::npos);
+    EXPECT_NE(test::slurp(dir + "/heat/comparison.md").find("symmetric"), std::string::npos);
 
     // One line and a non-zero exit for a missing file, an unknown grid, an unknown view.
     for (const std::string& bad :
          {"compare " + dir + "/a.vdb " + dir + "/missing.vdb",
           "compare " + dir + "/a.vdb " + dir + "/b.vdb --grid skin",
           "compare " + dir + "/a.vdb " + dir + "/b.vdb --out-dir " + dir + "/x --views sideways"}) {
-        EXPECT_NE(runCli(bad, dir + "/out.txt", dir + "/err.txt"), 0) << bad;
-        const std::string err = slurp(dir + "/err.txt");
+        EXPECT_NE(test::runCli(bad, dir + "/out.txt", dir + "/err.txt"), 0) << bad;
+        const std::string err = test::slurp(dir + "/err.txt");
         EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
     }
-    EXPECT_NE(slurp(dir + "/err.txt").find("sideways"), std::string::npos);
+    EXPECT_NE(test::slurp(dir + "/err.txt").find("sideways"), std::string::npos);
     EXPECT_FALSE(std::filesystem::exists(dir + "/x"));
 }
 
 TEST(ConvergeCli, BuiltInHandAtCoarseVoxels) {
     const std::string dir = test::scratchDir("converge_cli");
     writeRigFile(buildRig(buildDefaultHandSkeleton()), dir + "/rig.json");
-    ASSERT_EQ(runCli("converge --rig " + dir + "/rig.json --voxels 1,2 --out-dir " + dir +
-                         "/conv --quiet",
-                     dir + "/out.txt", dir + "/err.txt"),
+    ASSERT_EQ(test::runCli("converge --rig " + dir + "/rig.json --voxels 1,2 --out-dir " + dir +
+                               "/conv --quiet",
+                           dir + "/out.txt", dir + "/err.txt"),
               0)
-        << slurp(dir + "/err.txt");
-    const nlohmann::json j = nlohmann::json::parse(slurp(dir + "/conv/convergence.json"));
+        << test::slurp(dir + "/err.txt");
+    const nlohmann::json j = nlohmann::json::parse(test::slurp(dir + "/conv/convergence.json"));
     ASSERT_GE(j["organs"].size(), 1u);
     EXPECT_EQ(j["organs"][0]["organ"], "bone");
     for (const auto& organ : j["organs"]) {
@@ -388,15 +379,15 @@ TEST(ConvergeCli, BuiltInHandAtCoarseVoxels) {
         EXPECT_GT(r[0]["grid_bytes"].get<double>(), 0);
         EXPECT_TRUE(organ["order_mean"][0].is_number());
     }
-    EXPECT_NE(slurp(dir + "/conv/convergence.md").find("## bone"), std::string::npos);
-    EXPECT_NE(slurp(dir + "/conv/convergence.svg").find("bone mean"), std::string::npos);
-    EXPECT_NE(slurp(dir + "/out.txt").find("fitted order"), std::string::npos);
+    EXPECT_NE(test::slurp(dir + "/conv/convergence.md").find("## bone"), std::string::npos);
+    EXPECT_NE(test::slurp(dir + "/conv/convergence.svg").find("bone mean"), std::string::npos);
+    EXPECT_NE(test::slurp(dir + "/out.txt").find("fitted order"), std::string::npos);
 
     for (const std::string& bad :
          {"converge --rig " + dir + "/rig.json --voxels 1,zero --out-dir " + dir + "/bad",
           "converge --rig " + dir + "/missing.json --voxels 1 --out-dir " + dir + "/bad"}) {
-        EXPECT_NE(runCli(bad, dir + "/out.txt", dir + "/err.txt"), 0) << bad;
-        const std::string err = slurp(dir + "/err.txt");
+        EXPECT_NE(test::runCli(bad, dir + "/out.txt", dir + "/err.txt"), 0) << bad;
+        const std::string err = test::slurp(dir + "/err.txt");
         EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
     }
     EXPECT_FALSE(std::filesystem::exists(dir + "/bad"));

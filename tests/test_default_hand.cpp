@@ -124,11 +124,28 @@ double distanceToMesh(const TriangleMesh& m, const Vec3& p) {
     return best;
 }
 
-std::string readFile(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
+// True when two OBJ texts are the same file. The Release build (GCC, which wrote the sample) must
+// reproduce it byte for byte; the sanitizer build (clang) rounds a few last printed digits
+// differently, so there every line must match except that `v`/`vn` numbers may differ by 1e-4.
+bool sameObj(const std::string& a, const std::string& b) {
+    if (!test::sanitizedRun()) return a == b;
+    std::istringstream ia(a), ib(b);
+    std::string la, lb;
+    while (true) {
+        const bool moreA = bool(std::getline(ia, la)), moreB = bool(std::getline(ib, lb));
+        if (moreA != moreB) return false;
+        if (!moreA) return true;
+        if (la == lb) continue;
+        std::istringstream ta(la), tb(lb);
+        std::string keyA, keyB;
+        ta >> keyA;
+        tb >> keyB;
+        if (keyA != keyB || (keyA != "v" && keyA != "vn")) return false;
+        for (int i = 0; i < 3; ++i) {
+            double x = 0, y = 0;
+            if (!(ta >> x) || !(tb >> y) || std::abs(x - y) > 1e-4) return false;
+        }
+    }
 }
 
 const std::string kSamplePath = "/samples/default_hand/bones.obj";
@@ -355,9 +372,9 @@ TEST(DefaultHand, RegeneratedObjMatchesTheCommittedSample) {
     const std::string dir = test::scratchDir("default_hand");
     const std::string path = dir + "/bones.obj";
     writeSkeletonObj(hand().bones, path);
-    const std::string sample = readFile(test::sourceDir() + kSamplePath);
+    const std::string sample = test::slurp(test::sourceDir() + kSamplePath);
     ASSERT_FALSE(sample.empty()) << "missing " << kSamplePath;
-    EXPECT_TRUE(readFile(path) == sample)
+    EXPECT_TRUE(sameObj(test::slurp(path), sample))
         << "samples/default_hand/bones.obj is stale: regenerate it with "
            "`handvdb skeleton --out samples/default_hand/bones.obj`";
 }
@@ -383,7 +400,7 @@ TEST(DefaultHand, CliWritesTheSameFile) {
     const std::string path = dir + "/hand.obj";
     const std::string cmd = "\"" + test::cliPath() + "\" skeleton --out \"" + path + "\" >/dev/null";
     ASSERT_EQ(std::system(cmd.c_str()), 0);
-    EXPECT_TRUE(readFile(path) == readFile(test::sourceDir() + kSamplePath));
+    EXPECT_TRUE(sameObj(test::slurp(path), test::slurp(test::sourceDir() + kSamplePath)));
     const std::string help = "\"" + test::cliPath() + "\" skeleton --help >/dev/null";
     EXPECT_EQ(std::system(help.c_str()), 0);
     const std::string noOut = "\"" + test::cliPath() + "\" skeleton 2>/dev/null";

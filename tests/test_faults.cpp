@@ -37,11 +37,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
 std::set<std::string> namesIn(const std::string& dir) {
     std::set<std::string> names;
     if (!fs::exists(dir)) return names;
@@ -51,20 +46,9 @@ std::set<std::string> namesIn(const std::string& dir) {
 }
 
 /// rig.json of the built-in bones (no anatomy), once per test process.
-std::string rigFile() {
-    static const std::string path = [] {
-        const std::string dir = test::scratchDir("faults_rig");
-        Rig rig = buildRig(buildDefaultHandSkeleton());
-        rig.source = "builtin";
-        writeRigFile(rig, dir + "/rig.json");
-        return dir + "/rig.json";
-    }();
-    return path;
-}
-
 /// Throws unless the binary PLY is complete: its header's element counts match the bytes.
 void checkCompletePly(const std::string& path) {
-    const std::string bytes = slurp(path);
+    const std::string bytes = test::slurp(path);
     const size_t end = bytes.find("end_header\n");
     ASSERT_NE(end, std::string::npos) << path;
     std::istringstream header(bytes.substr(0, end));
@@ -147,18 +131,18 @@ TEST(AtomicFile, TheFileBeingWrittenHasNoNameUntilItIsComplete) {
         std::ofstream(tmp) << "new, half written";
         // While the new content is being written, the folder shows only the previous file.
         EXPECT_EQ(namesIn(dir), std::set<std::string>{"out.txt"});
-        EXPECT_EQ(slurp(path), "old");
+        EXPECT_EQ(test::slurp(path), "old");
         // A nested atomic write into the temporary writes it directly (the .vdb UUID stamp).
         writeTextFileAtomically(tmp, "new");
     });
-    EXPECT_EQ(slurp(path), "new");
+    EXPECT_EQ(test::slurp(path), "new");
     EXPECT_EQ(namesIn(dir), std::set<std::string>{"out.txt"});
     // A new file appears only complete.
     writeFileAtomically(dir + "/sub/fresh.txt", [&](const std::string& tmp) {
         std::ofstream(tmp) << "fresh";
         EXPECT_FALSE(fs::exists(dir + "/sub/fresh.txt"));
     });
-    EXPECT_EQ(slurp(dir + "/sub/fresh.txt"), "fresh");
+    EXPECT_EQ(test::slurp(dir + "/sub/fresh.txt"), "fresh");
     EXPECT_EQ(namesIn(dir), (std::set<std::string>{"out.txt", "sub", "sub/fresh.txt"}));
 }
 
@@ -169,10 +153,12 @@ TEST(Faults, AnimateKilledMidSequenceLeavesOnlyCompleteFiles) {
         {"frame": 1, "pose": {}}, {"frame": 6, "pose": {"2proxph": {"abd": 15}}},
         {"frame": 12, "pose": {"2proxph": {"abd": -10}}}]})";
     const std::string out = dir + "/seq";
-    const std::vector<std::string> args = {"animate", "--rig",    rigFile(),   "--animation",
-                                           anim,      "--voxel",  "1.5",       "--out-dir",
-                                           out,       "--meshes", "--renders", "palmar",
-                                           "--width", "64",       "--height",  "96"};
+    const std::vector<std::string> args = {"animate",     "--rig",     test::builtinRigFile(),
+                                           "--animation", anim,        "--voxel",
+                                           "1.5",         "--out-dir", out,
+                                           "--meshes",    "--renders", "palmar",
+                                           "--width",     "64",        "--height",
+                                           "96"};
     // Kill at different moments after the first frame is on disk, so that some kills land in
     // the middle of writing a .vdb, a mesh or a render.
     size_t kills = 0;
@@ -189,11 +175,11 @@ TEST(Faults, AnimateKilledMidSequenceLeavesOnlyCompleteFiles) {
                 break;
             }
             ASSERT_LT(std::chrono::steady_clock::now() - start, std::chrono::minutes(5))
-                << slurp(dir + "/log.txt");
+                << test::slurp(dir + "/log.txt");
             std::this_thread::sleep_for(std::chrono::milliseconds(2));
         }
         ASSERT_FALSE(exited) << "animate ended before it could be killed: "
-                             << slurp(dir + "/log.txt");
+                             << test::slurp(dir + "/log.txt");
         std::this_thread::sleep_for(std::chrono::milliseconds(delayMs));
         ASSERT_EQ(kill(pid, SIGKILL), 0);
         ASSERT_EQ(waitpid(pid, &status, 0), pid);
@@ -205,10 +191,11 @@ TEST(Faults, AnimateKilledMidSequenceLeavesOnlyCompleteFiles) {
     }
     EXPECT_GE(kills, 3u) << "most runs must really have been killed";
     // A rerun into the same folder finishes the sequence (every frame complete).
-    const int rc = std::system((test::cliPath() + " animate --rig " + rigFile() + " --animation " +
-                                anim + " --voxel 1.5 --out-dir " + out + " --frames 11-12 " +
-                                "--meshes --renders palmar --width 64 --height 96 >/dev/null 2>&1")
-                                   .c_str());
+    const int rc =
+        std::system((test::cliPath() + " animate --rig " + test::builtinRigFile() +
+                     " --animation " + anim + " --voxel 1.5 --out-dir " + out + " --frames 11-12 " +
+                     "--meshes --renders palmar --width 64 --height 96 >/dev/null 2>&1")
+                        .c_str());
     ASSERT_EQ(rc, 0);
     size_t frames = 0;
     checkEveryFileIsComplete(out, &frames);
@@ -216,7 +203,7 @@ TEST(Faults, AnimateKilledMidSequenceLeavesOnlyCompleteFiles) {
 }
 
 TEST(Determinism, MeshFilesAreByteIdenticalWithOneAndTwoThreads) {
-    const Rig rig = readRigFile(rigFile());
+    const Rig rig = readRigFile(test::builtinRigFile());
     const Animation a =
         animationFromJson(rig, nlohmann::json::parse(R"({"keyframes": [{"frame": 1, "pose": {}},
             {"frame": 2, "pose": {"2proxph": {"flex": 30, "abd": 10}, "wrist": {"flex": 15}}}]})"),
@@ -242,14 +229,16 @@ TEST(Determinism, MeshFilesAreByteIdenticalWithOneAndTwoThreads) {
             organs.push_back(OrganMesh{
                 g->getName(), marchingTetrahedra(*openvdb::gridPtrCast<openvdb::FloatGrid>(g))});
         writeSceneObj(organs, dir + "/scene.obj");
-        objs[threads - 1] = slurp(dir + "/scene.obj") + slurp(mtlPathFor(dir + "/scene.obj"));
+        objs[threads - 1] =
+            test::slurp(dir + "/scene.obj") + test::slurp(mtlPathFor(dir + "/scene.obj"));
     }
     const std::set<std::string> names = namesIn(dirs[0]);
     EXPECT_EQ(names, namesIn(dirs[1]));
     ASSERT_TRUE(names.count("meshes/bone_0002.ply"));
     for (const std::string& name : names) {
         if (fs::is_directory(dirs[0] + "/" + name)) continue;
-        const std::string one = slurp(dirs[0] + "/" + name), two = slurp(dirs[1] + "/" + name);
+        const std::string one = test::slurp(dirs[0] + "/" + name),
+                          two = test::slurp(dirs[1] + "/" + name);
         if (name.find(".mtl") == std::string::npos) {
             ASSERT_GT(one.size(), 1000u) << name;
         }

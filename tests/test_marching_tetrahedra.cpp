@@ -18,8 +18,6 @@ using namespace handvdb;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 struct VdbInit {
     VdbInit() { openvdb::initialize(); }
 };

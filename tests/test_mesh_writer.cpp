@@ -70,25 +70,11 @@ size_t countPrefix(const std::string& text, const std::string& prefix) {
     return n;
 }
 
-std::vector<std::string> filesIn(const std::string& dir) {
+std::vector<std::string> sortedFilesIn(const std::string& dir) {
     std::vector<std::string> names;
     for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
     std::sort(names.begin(), names.end());
     return names;
-}
-
-struct CliResult {
-    int exitCode;
-    std::string output; // stdout and stderr
-};
-
-CliResult runCli(const std::string& args, const std::string& scratch) {
-    const std::string outFile = scratch + "/cli_output.txt";
-    const std::string cmd = "'" + test::cliPath() + "' " + args + " > '" + outFile + "' 2>&1";
-    const int status = std::system(cmd.c_str());
-    CliResult r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, readAll(outFile)};
-    fs::remove(outFile);
-    return r;
 }
 
 } // namespace
@@ -198,7 +184,7 @@ TEST(MeshWriter, ObjRoundTrip) {
     mesh.normals = areaWeightedNormals(mesh);
     const Rgb color{255, 128, 0};
     writeMeshObj(mesh, "bone", color, dir + "/bone.obj");
-    EXPECT_EQ(filesIn(dir), (std::vector<std::string>{"bone.mtl", "bone.obj"}));
+    EXPECT_EQ(sortedFilesIn(dir), (std::vector<std::string>{"bone.mtl", "bone.obj"}));
 
     std::istringstream obj(readAll(dir + "/bone.obj"));
     std::vector<Vec3> v, vn;
@@ -299,7 +285,7 @@ TEST(MeshWriter, FailedWriteKeepsThePreviousFile) {
     EXPECT_EQ(readAll(dir + "/m.ply"), ply);
     EXPECT_EQ(readAll(dir + "/m.obj"), obj);
     // No temporary left behind.
-    EXPECT_EQ(filesIn(dir), (std::vector<std::string>{"m.mtl", "m.obj", "m.ply"}));
+    EXPECT_EQ(sortedFilesIn(dir), (std::vector<std::string>{"m.mtl", "m.obj", "m.ply"}));
     // Unwritable target: a folder where the file should go.
     fs::create_directories(dir + "/taken.ply");
     EXPECT_THROW(writeMeshPly(good, Rgb{}, dir + "/taken.ply"), Error);
@@ -318,43 +304,43 @@ TEST(MeshCommand, MeshesEveryLevelSetOfAFile) {
     const std::string vdb = dir + "/hand.vdb";
     openvdb::io::File(vdb).write({bone, skin, fog});
 
-    CliResult r = runCli("mesh '" + vdb + "' --out-dir '" + dir + "/ply'", dir);
-    ASSERT_EQ(r.exitCode, 0) << r.output;
-    EXPECT_EQ(filesIn(dir + "/ply"), (std::vector<std::string>{"bone.ply", "scene.ply", "skin.ply"}));
-    EXPECT_NE(r.output.find("bone: "), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find(" triangles, area "), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find(" mm^3"), std::string::npos) << r.output;
-    EXPECT_EQ(r.output.find("density"), std::string::npos) << r.output;
+    test::CliResult r = test::runCliCaptured("mesh '" + vdb + "' --out-dir '" + dir + "/ply'", dir);
+    ASSERT_EQ(r.exitCode, 0) << r.out << r.err;
+    EXPECT_EQ(sortedFilesIn(dir + "/ply"), (std::vector<std::string>{"bone.ply", "scene.ply", "skin.ply"}));
+    EXPECT_NE(r.out.find("bone: "), std::string::npos) << r.out << r.err;
+    EXPECT_NE(r.out.find(" triangles, area "), std::string::npos) << r.out << r.err;
+    EXPECT_NE(r.out.find(" mm^3"), std::string::npos) << r.out << r.err;
+    EXPECT_EQ(r.out.find("density"), std::string::npos) << r.out << r.err;
     const Ply scene = splitPly(readAll(dir + "/ply/scene.ply"));
     EXPECT_NE(std::find_if(scene.header.begin(), scene.header.end(),
                            [](const std::string& l) { return l.rfind("comment organ skin ", 0) == 0; }),
               scene.header.end());
 
-    r = runCli("mesh '" + vdb + "' --grid skin --format obj --out-dir '" + dir + "/obj'", dir);
-    ASSERT_EQ(r.exitCode, 0) << r.output;
-    EXPECT_EQ(filesIn(dir + "/obj"),
+    r = test::runCliCaptured("mesh '" + vdb + "' --grid skin --format obj --out-dir '" + dir + "/obj'", dir);
+    ASSERT_EQ(r.exitCode, 0) << r.out << r.err;
+    EXPECT_EQ(sortedFilesIn(dir + "/obj"),
               (std::vector<std::string>{"scene.mtl", "scene.obj", "skin.mtl", "skin.obj"}));
 
     // Bad input: one line, exit code 1.
-    auto oneLineError = [](const CliResult& res) {
-        return res.exitCode == 1 && std::count(res.output.begin(), res.output.end(), '\n') == 1;
+    auto oneLineError = [](const test::CliResult& res) {
+        return res.exitCode == 1 && res.out.empty() && std::count(res.err.begin(), res.err.end(), '\n') == 1;
     };
-    r = runCli("mesh '" + vdb + "' --grid tendon --out-dir '" + dir + "/x'", dir);
-    EXPECT_TRUE(oneLineError(r)) << r.output;
-    EXPECT_NE(r.output.find("(grids: bone, density, skin)"), std::string::npos) << r.output;
-    r = runCli("mesh '" + vdb + "' --grid density --out-dir '" + dir + "/x'", dir);
-    EXPECT_TRUE(oneLineError(r)) << r.output;
-    r = runCli("mesh '" + dir + "/missing.vdb' --out-dir '" + dir + "/x'", dir);
-    EXPECT_TRUE(oneLineError(r)) << r.output;
+    r = test::runCliCaptured("mesh '" + vdb + "' --grid tendon --out-dir '" + dir + "/x'", dir);
+    EXPECT_TRUE(oneLineError(r)) << r.out << r.err;
+    EXPECT_NE(r.err.find("(grids: bone, density, skin)"), std::string::npos) << r.out << r.err;
+    r = test::runCliCaptured("mesh '" + vdb + "' --grid density --out-dir '" + dir + "/x'", dir);
+    EXPECT_TRUE(oneLineError(r)) << r.out << r.err;
+    r = test::runCliCaptured("mesh '" + dir + "/missing.vdb' --out-dir '" + dir + "/x'", dir);
+    EXPECT_TRUE(oneLineError(r)) << r.out << r.err;
     std::ofstream(dir + "/corrupt.vdb") << "this is not a vdb file\n";
-    r = runCli("mesh '" + dir + "/corrupt.vdb' --out-dir '" + dir + "/x'", dir);
-    EXPECT_TRUE(oneLineError(r)) << r.output;
+    r = test::runCliCaptured("mesh '" + dir + "/corrupt.vdb' --out-dir '" + dir + "/x'", dir);
+    EXPECT_TRUE(oneLineError(r)) << r.out << r.err;
     const std::string whole = readAll(vdb);
     std::ofstream(dir + "/truncated.vdb", std::ios::binary) << whole.substr(0, whole.size() / 2);
-    r = runCli("mesh '" + dir + "/truncated.vdb' --out-dir '" + dir + "/x'", dir);
-    EXPECT_TRUE(oneLineError(r)) << r.output;
+    r = test::runCliCaptured("mesh '" + dir + "/truncated.vdb' --out-dir '" + dir + "/x'", dir);
+    EXPECT_TRUE(oneLineError(r)) << r.out << r.err;
     EXPECT_FALSE(fs::exists(dir + "/x"));
-    r = runCli("mesh --help", dir);
+    r = test::runCliCaptured("mesh --help", dir);
     EXPECT_EQ(r.exitCode, 0);
-    EXPECT_NE(r.output.find("--out-dir"), std::string::npos);
+    EXPECT_NE(r.out.find("--out-dir"), std::string::npos);
 }

@@ -142,8 +142,12 @@ NarrowBandStats expectValidRestBoneGrid(const std::vector<NamedMesh>& bones, dou
 
 TEST(NarrowBandMyoHand, BoneLevelSetIsValidAndMatchesMeshArea) {
     HANDVDB_REQUIRE_MYOHAND(dir);
-    const NarrowBandStats stats =
-        expectValidRestBoneGrid(readSkeletonObj(dir + "/bones.obj"), 0.5, 1e-3, 0.90);
+    // Under the sanitizers at 1 mm, with the built-in hand's 1 mm bounds below; the Release
+    // suite checks the 0.5 mm bounds.
+    const bool coarse = test::sanitizedRun();
+    const NarrowBandStats stats = expectValidRestBoneGrid(
+        readSkeletonObj(dir + "/bones.obj"), coarse ? 1.0 : 0.5, coarse ? 5e-3 : 1e-3,
+        coarse ? 0.85 : 0.90);
     EXPECT_LT(double(stats.fieldEvaluations), 4.0 * double(stats.activeVoxels));
 }
 

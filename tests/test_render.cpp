@@ -33,7 +33,7 @@ RenderOptions fastOptions() {
     return o;
 }
 
-OrganField sphereField(const std::string& name, const Vec3& c, double r) {
+OrganField namedSphereField(const std::string& name, const Vec3& c, double r) {
     return OrganField(name, {std::make_shared<const SpherePrimitive>(c, r)});
 }
 
@@ -151,7 +151,7 @@ TEST(RenderSphere, MeshAndFunctionAgree) {
     const Vec3 c(2, -3, 1);
     const double r = 8.0;
     RenderScene fieldScene, meshScene;
-    fieldScene.organs.push_back(fieldOrgan("bone", sphereField("bone", c, r)));
+    fieldScene.organs.push_back(fieldOrgan("bone", namedSphereField("bone", c, r)));
     const double voxel = 0.15;
     meshScene.organs.push_back(meshOrgan("bone", sphereMesh(c, r, voxel)));
     // Odd size so that the centre pixel's ray passes through the sphere's centre.
@@ -195,8 +195,8 @@ TEST(RenderTransparency, InnerSphereShowsThroughSemiTransparentSkin) {
     const Camera cam = lookAtCamera(Vec3(0, 0, -50), c, Vec3(0, -1, 0), 30.0, 65, 65);
     auto render = [&](double opacity, bool withBone) {
         RenderScene s;
-        if (withBone) s.organs.push_back(fieldOrgan("bone", sphereField("bone", c, 4.0)));
-        s.organs.push_back(fieldOrgan("skin", sphereField("skin", c, 9.0), opacity));
+        if (withBone) s.organs.push_back(fieldOrgan("bone", namedSphereField("bone", c, 4.0)));
+        s.organs.push_back(fieldOrgan("skin", namedSphereField("skin", c, 9.0), opacity));
         return renderScene(s, cam, RenderOptions{});
     };
     const RenderImage opaque = render(1.0, true);
@@ -216,8 +216,8 @@ TEST(RenderTransparency, InnerSphereShowsThroughSemiTransparentSkin) {
     EXPECT_GT(colourDiff(half, skinOnly), 15); // the bone, not the background, is behind the skin
     // At opacity 1 the bone is invisible: same pixel as a skin-only opaque render.
     RenderScene s;
-    s.organs.push_back(fieldOrgan("skin", sphereField("skin", c, 9.0), 1.0));
-    s.organs.push_back(fieldOrgan("bone", sphereField("bone", c, 4.0))); // order irrelevant
+    s.organs.push_back(fieldOrgan("skin", namedSphereField("skin", c, 9.0), 1.0));
+    s.organs.push_back(fieldOrgan("bone", namedSphereField("bone", c, 4.0))); // order irrelevant
     const RenderImage skinFirst = renderScene(s, cam, RenderOptions{});
     EXPECT_EQ(colourDiff(opaque, skinFirst), 0);
 }
@@ -229,7 +229,7 @@ TEST(RenderTransparency, SemiTransparentOrgansCastNoShadowsOnEitherPath) {
         for (double opacity : {1.0, 0.5}) {
             RenderScene scene;
             if (asMesh) scene.organs.push_back(meshOrgan("skin", sphereMesh(Vec3::Zero(), 9.0, 0.3), opacity));
-            else scene.organs.push_back(fieldOrgan("skin", sphereField("skin", Vec3::Zero(), 9.0), opacity));
+            else scene.organs.push_back(fieldOrgan("skin", namedSphereField("skin", Vec3::Zero(), 9.0), opacity));
             const EmbreeScene embree(scene, FieldMarchOptions{});
             const Vec3 o(0, 0, 30), d(0, 0, -1);
             EXPECT_EQ(embree.occluded(o, d, 0.0, 100.0, EmbreeScene::kShadowMask), opacity >= 1.0)
@@ -404,16 +404,6 @@ TEST(RenderDemo, FingerRendersBothWaysAndAgrees) {
     EXPECT_EQ(back.height, 160);
 }
 
-int runCli(const std::string& args, const std::string& errFile) {
-    const int rc = std::system((test::cliPath() + " " + args + " >/dev/null 2>" + errFile).c_str());
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
 TEST(RenderCli, RendersVdbAndReportsErrorsInOneLine) {
     openvdb::initialize();
     const std::string dir = test::scratchDir("render_cli");
@@ -426,42 +416,42 @@ TEST(RenderCli, RendersVdbAndReportsErrorsInOneLine) {
     openvdb::io::File(dir + "/hand.vdb").write({bone, skin});
     const std::string err = dir + "/err.txt";
 
-    ASSERT_EQ(runCli("render --vdb " + dir + "/hand.vdb --view dorsal --out " + dir +
-                         "/out.png --width 64 --height 48 --skin-opacity 0.4",
+    ASSERT_EQ(test::runCli("render --vdb " + dir + "/hand.vdb --view dorsal --out " + dir +
+                         "/out.png --width 64 --height 48 --skin-opacity 0.4", "/dev/null",
                      err),
               0)
-        << slurp(err);
+        << test::slurp(err);
     const PngImage img = readPng(dir + "/out.png");
     EXPECT_EQ(img.width, 64);
     EXPECT_EQ(img.height, 48);
 
     // Explicit camera: the sphere at (0,-20,0) seen from -Z fills the centre pixel.
-    ASSERT_EQ(runCli("render --vdb " + dir + "/hand.vdb --organs bone --eye 0,-20,-60 --target 0,-20,0 "
-                     "--fov 20 --out " + dir + "/eye.png --width 33 --height 33 --ao 0 --no-shadows --alpha",
+    ASSERT_EQ(test::runCli("render --vdb " + dir + "/hand.vdb --organs bone --eye 0,-20,-60 --target 0,-20,0 "
+                     "--fov 20 --out " + dir + "/eye.png --width 33 --height 33 --ao 0 --no-shadows --alpha", "/dev/null",
                      err),
               0)
-        << slurp(err);
+        << test::slurp(err);
     const PngImage eye = readPng(dir + "/eye.png", 4);
     EXPECT_EQ(eye.at(16, 16)[3], 255);
     EXPECT_EQ(eye.at(0, 0)[3], 0);
-    EXPECT_EQ(runCli("render --vdb " + dir + "/hand.vdb --target 0,0,0 --out " + dir + "/x.png", err), 1);
+    EXPECT_EQ(test::runCli("render --vdb " + dir + "/hand.vdb --target 0,0,0 --out " + dir + "/x.png", "/dev/null", err), 1);
 
-    EXPECT_EQ(runCli("render --vdb " + dir + "/nope.vdb --view palmar --out " + dir + "/x.png", err), 1);
-    std::string msg = slurp(err);
+    EXPECT_EQ(test::runCli("render --vdb " + dir + "/nope.vdb --view palmar --out " + dir + "/x.png", "/dev/null", err), 1);
+    std::string msg = test::slurp(err);
     EXPECT_NE(msg.find("nope.vdb"), std::string::npos) << msg;
     EXPECT_EQ(std::count(msg.begin(), msg.end(), '\n'), 1) << msg;
 
-    EXPECT_EQ(runCli("render --vdb " + dir + "/hand.vdb --organs bone,muscle --view palmar --out " +
-                         dir + "/x.png",
+    EXPECT_EQ(test::runCli("render --vdb " + dir + "/hand.vdb --organs bone,muscle --view palmar --out " +
+                         dir + "/x.png", "/dev/null",
                      err),
               1);
-    msg = slurp(err);
+    msg = test::slurp(err);
     EXPECT_NE(msg.find("muscle"), std::string::npos) << msg;
 
     std::ofstream(dir + "/corrupt.vdb") << "garbage";
-    EXPECT_EQ(runCli("render --vdb " + dir + "/corrupt.vdb --out " + dir + "/x.png", err), 1);
-    EXPECT_EQ(runCli("render --vdb " + dir + "/hand.vdb --view sideways --out " + dir + "/x.png", err), 1);
-    EXPECT_NE(slurp(err).find("three-quarter"), std::string::npos);
+    EXPECT_EQ(test::runCli("render --vdb " + dir + "/corrupt.vdb --out " + dir + "/x.png", "/dev/null", err), 1);
+    EXPECT_EQ(test::runCli("render --vdb " + dir + "/hand.vdb --view sideways --out " + dir + "/x.png", "/dev/null", err), 1);
+    EXPECT_NE(test::slurp(err).find("three-quarter"), std::string::npos);
     EXPECT_FALSE(std::filesystem::exists(dir + "/x.png"));
 }
 

@@ -39,19 +39,6 @@ std::string builtInRigFile() {
     return path;
 }
 
-int runCli(const std::string& args, const std::string& outFile, const std::string& errFile) {
-    const int rc = std::system(
-        (test::cliPath() + " " + args + " >" + outFile + " 2>" + errFile).c_str());
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-std::string slurp(const std::string& path) {
-    std::ifstream in(path);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-size_t lineCount(const std::string& s) { return size_t(std::count(s.begin(), s.end(), '\n')); }
-
 RenderOptions silhouetteOptions() {
     RenderOptions o;
     o.aoSamples = 0;
@@ -140,11 +127,11 @@ TEST(RenderRig, BoneSurfacePointsProjectOntoCoveredPixels) {
 TEST(RenderRigCli, RendersBuiltInHandWithPlausibleCoverage) {
     const std::string dir = test::scratchDir("render_rig_cli");
     const std::string out = dir + "/out.txt", err = dir + "/err.txt";
-    ASSERT_EQ(runCli("render --rig " + builtInRigFile() + " --view palmar --out " + dir +
+    ASSERT_EQ(test::runCli("render --rig " + builtInRigFile() + " --view palmar --out " + dir +
                          "/palmar.png --width 160 --height 240 --ao 0 --no-shadows --alpha",
                      out, err),
               0)
-        << slurp(err);
+        << test::slurp(err);
     const PngImage img = readPng(dir + "/palmar.png", 4);
     ASSERT_EQ(img.width, 160);
     ASSERT_EQ(img.height, 240);
@@ -163,91 +150,96 @@ TEST(RenderRigCli, RendersBuiltInHandWithPlausibleCoverage) {
         for (int x = 0; x < img.width; ++x)
             if (img.at(x, y)[3] > 0) left = std::min(left, x), right = std::max(right, x);
     EXPECT_GT(right - 80, 80 - left) << "thumb not on the right in the palmar view";
-    EXPECT_NE(slurp(out).find("palmar"), std::string::npos);
+    EXPECT_NE(test::slurp(out).find("palmar"), std::string::npos);
 
     // Organs and frames.
-    EXPECT_EQ(runCli("render --rig " + builtInRigFile() + " --organs bone --frame all --view dorsal"
+    EXPECT_EQ(test::runCli("render --rig " + builtInRigFile() + " --organs bone --frame all --view dorsal"
                      " --out " + dir + "/dorsal.png --width 80 --height 120 --ao 0",
                      out, err),
               0)
-        << slurp(err);
+        << test::slurp(err);
     EXPECT_TRUE(std::filesystem::exists(dir + "/dorsal.png"));
 }
 
 TEST(RenderRigCli, BadOrganMissingRigAndBadFrameAreOneLineErrors) {
     const std::string dir = test::scratchDir("render_rig_errors");
     const std::string out = dir + "/out.txt", err = dir + "/err.txt";
-    EXPECT_EQ(runCli("render --rig " + builtInRigFile() + " --organs bone,gristle --out " + dir +
+    EXPECT_EQ(test::runCli("render --rig " + builtInRigFile() + " --organs bone,gristle --out " + dir +
                          "/x.png --width 32 --height 32",
                      out, err),
               1);
-    std::string msg = slurp(err);
+    std::string msg = test::slurp(err);
     EXPECT_NE(msg.find("gristle"), std::string::npos) << msg;
     EXPECT_NE(msg.find("bone"), std::string::npos) << msg;
-    EXPECT_EQ(lineCount(msg), 1u) << msg;
+    EXPECT_EQ(test::lineCount(msg), 1u) << msg;
 
-    EXPECT_EQ(runCli("render --rig " + dir + "/nope.json --out " + dir + "/x.png", out, err), 1);
-    msg = slurp(err);
+    EXPECT_EQ(test::runCli("render --rig " + dir + "/nope.json --out " + dir + "/x.png", out, err), 1);
+    msg = test::slurp(err);
     EXPECT_NE(msg.find("nope.json"), std::string::npos) << msg;
-    EXPECT_EQ(lineCount(msg), 1u) << msg;
+    EXPECT_EQ(test::lineCount(msg), 1u) << msg;
 
-    EXPECT_EQ(runCli("render --rig " + builtInRigFile() + " --frame elbow --out " + dir + "/x.png",
+    EXPECT_EQ(test::runCli("render --rig " + builtInRigFile() + " --frame elbow --out " + dir + "/x.png",
                      out, err),
               1);
-    EXPECT_EQ(lineCount(slurp(err)), 1u) << slurp(err);
+    EXPECT_EQ(test::lineCount(test::slurp(err)), 1u) << test::slurp(err);
 
-    EXPECT_EQ(runCli("validate --rig " + dir + "/nope.json --voxel 1 --out-dir " + dir + "/v",
+    EXPECT_EQ(test::runCli("validate --rig " + dir + "/nope.json --voxel 1 --out-dir " + dir + "/v",
                      out, err),
               1);
-    msg = slurp(err);
+    msg = test::slurp(err);
     EXPECT_NE(msg.find("nope.json"), std::string::npos) << msg;
-    EXPECT_EQ(lineCount(msg), 1u) << msg;
+    EXPECT_EQ(test::lineCount(msg), 1u) << msg;
 
-    EXPECT_EQ(runCli("validate --rig " + builtInRigFile() + " --organs skin --voxel 1 --out-dir " +
+    EXPECT_EQ(test::runCli("validate --rig " + builtInRigFile() + " --organs skin --voxel 1 --out-dir " +
                          dir + "/v",
                      out, err),
               1);
-    msg = slurp(err);
+    msg = test::slurp(err);
     EXPECT_NE(msg.find("skin"), std::string::npos) << msg;
     EXPECT_NE(msg.find("bone"), std::string::npos) << msg;
-    EXPECT_EQ(lineCount(msg), 1u) << msg;
+    EXPECT_EQ(test::lineCount(msg), 1u) << msg;
 
-    EXPECT_EQ(runCli("validate --rig " + builtInRigFile() + " --views palmar,upside --voxel 1 "
+    EXPECT_EQ(test::runCli("validate --rig " + builtInRigFile() + " --views palmar,upside --voxel 1 "
                      "--out-dir " + dir + "/v",
                      out, err),
               1);
-    EXPECT_NE(slurp(err).find("three-quarter"), std::string::npos);
+    EXPECT_NE(test::slurp(err).find("three-quarter"), std::string::npos);
     EXPECT_FALSE(std::filesystem::exists(dir + "/x.png"));
     EXPECT_FALSE(std::filesystem::exists(dir + "/v/validation.json"));
 }
 
 /// Runs validate and checks the files and the bone metrics against a voxel of 1 mm.
+/// Under the sanitizers the images are a quarter of the pixels (ray marching the bone functions is
+/// what costs there), same checks.
 void validateAndCheck(const std::string& rigFile, const std::string& dir, double maxMismatch) {
     const std::string out = dir + "/out.txt", err = dir + "/err.txt";
-    ASSERT_EQ(runCli("validate --rig " + rigFile + " --voxel 1 --views palmar,dorsal --out-dir " +
-                         dir + "/v --width 160 --height 240 --ao 0",
-                     out, err),
+    const int width = test::sanitizedRun() ? 80 : 160, height = 3 * width / 2;
+    ASSERT_EQ(test::runCli("validate --rig " + rigFile +
+                               " --voxel 1 --views palmar,dorsal --out-dir " + dir + "/v --width " +
+                               std::to_string(width) + " --height " + std::to_string(height) +
+                               " --ao 0",
+                           out, err),
               0)
-        << slurp(err);
-    const nlohmann::json report = nlohmann::json::parse(slurp(dir + "/v/validation.json"));
+        << test::slurp(err);
+    const nlohmann::json report = nlohmann::json::parse(test::slurp(dir + "/v/validation.json"));
     EXPECT_EQ(report["context"]["voxel_size_mm"].get<double>(), 1.0);
     ASSERT_EQ(report["results"].size(), 2u);
     for (const auto& r : report["results"]) {
         const std::string stem = dir + "/v/" + r["organ"].get<std::string>() + "_" +
                                  r["view"].get<std::string>();
         EXPECT_EQ(r["organ"], "bone");
-        EXPECT_GT(r["covered_both"].get<size_t>(), 160u * 240u / 20) << r.dump();
+        EXPECT_GT(r["covered_both"].get<size_t>(), size_t(width * height / 20)) << r.dump();
         EXPECT_LT(r["silhouette_mismatch_percent_of_union"].get<double>(), maxMismatch) << r.dump();
         EXPECT_LT(r["mean_depth_difference_mm"].get<double>(), 1.0) << r.dump();
         for (const char* kind : {"_mesh.png", "_field.png", "_diff.png"}) {
             const PngImage png = readPng(stem + kind);
-            EXPECT_EQ(png.width, 160);
-            EXPECT_EQ(png.height, 240);
+            EXPECT_EQ(png.width, width);
+            EXPECT_EQ(png.height, height);
         }
     }
-    const std::string md = slurp(dir + "/v/validation.md");
+    const std::string md = test::slurp(dir + "/v/validation.md");
     EXPECT_NE(md.find("| bone | palmar |"), std::string::npos) << md;
-    const std::string table = slurp(out);
+    const std::string table = test::slurp(out);
     EXPECT_NE(table.find("dorsal"), std::string::npos) << table;
     // Atomic writes leave no temporary files behind.
     for (const auto& entry : std::filesystem::directory_iterator(dir + "/v")) {

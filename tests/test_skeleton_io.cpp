@@ -20,11 +20,7 @@ TriangleMesh tetrahedron(const Vec3& o) {
     return m;
 }
 
-void writeText(const std::string& path, const std::string& text) {
-    std::ofstream(path) << text;
-}
-
-int run(const std::string& args) {
+int runCliQuiet(const std::string& args) {
     return std::system((test::cliPath() + " " + args + " >/dev/null 2>&1").c_str());
 }
 
@@ -32,10 +28,10 @@ int run(const std::string& args) {
 
 TEST(SkeletonIo, ObjWithoutNormalsGetsOutwardAreaWeightedNormals) {
     const std::string dir = test::scratchDir("objnormals");
-    writeText(dir + "/t.obj", "o a\nv 0 0 0\nv 10 0 0\nv 0 10 0\nv 0 0 10\n"
-                              "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
-                              "g b\nv 20 0 0\nv 30 0 0\nv 20 10 0\nv 20 0 10\n"
-                              "f -4 -2 -3\nf -4 -3 -1\nf -4 -1 -2\nf -3 -2 -1\n");
+    test::writeText(dir + "/t.obj", "o a\nv 0 0 0\nv 10 0 0\nv 0 10 0\nv 0 0 10\n"
+                                    "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+                                    "g b\nv 20 0 0\nv 30 0 0\nv 20 10 0\nv 20 0 10\n"
+                                    "f -4 -2 -3\nf -4 -3 -1\nf -4 -1 -2\nf -3 -2 -1\n");
     const auto bones = readSkeletonObj(dir + "/t.obj");
     ASSERT_EQ(bones.size(), 2u);
     EXPECT_EQ(bones[0].name, "a");
@@ -78,7 +74,7 @@ TEST(SkeletonIo, MalformedObjGivesFileAndLine) {
         {"v 0 0 0\n", "no faces"},
         {"v 0 0 0\nv 1 0 0\nf 1 2\n", ":3: face with fewer than 3"}};
     for (const auto& [text, expected] : cases) {
-        writeText(dir + "/bad.obj", text);
+        test::writeText(dir + "/bad.obj", text);
         try {
             readSkeletonObj(dir + "/bad.obj");
             ADD_FAILURE() << "accepted: " << text;
@@ -120,7 +116,7 @@ TEST(SkeletonIo, StlFolderBinaryAndAscii) {
             out.write(reinterpret_cast<const char*>(&attr), 2);
         }
     }
-    writeText(dir + "/notes.txt", "ignored");
+    test::writeText(dir + "/notes.txt", "ignored");
     const auto bones = readSkeleton(dir);
     ASSERT_EQ(bones.size(), 2u);
     EXPECT_EQ(bones[0].name, "alpha");
@@ -131,18 +127,18 @@ TEST(SkeletonIo, StlFolderBinaryAndAscii) {
         EXPECT_EQ(meshTopology(b.mesh).boundaryEdges, 0u) << b.name;
         EXPECT_NEAR(meshVolume(b.mesh), 1000.0 / 6.0, 1e-3) << b.name;
     }
-    writeText(dir + "/gamma.stl", "not an stl at all");
+    test::writeText(dir + "/gamma.stl", "not an stl at all");
     EXPECT_THROW(readSkeleton(dir), Error);
 }
 
 TEST(Cli, PrepareSampleInfoOnTheBuiltInHand) {
     const std::string dir = test::scratchDir("cli_bones");
-    ASSERT_EQ(run("prepare --out " + dir + "/rig.json"), 0);
-    writeText(dir + "/pose.json", R"({"2proxph": {"flex": 45}, "wrist": {"abd": 10}})");
-    ASSERT_EQ(run("sample --rig " + dir + "/rig.json --pose " + dir +
-                  "/pose.json --voxel 1.5 --out " + dir + "/bones.vdb"),
+    ASSERT_EQ(runCliQuiet("prepare --out " + dir + "/rig.json"), 0);
+    test::writeText(dir + "/pose.json", R"({"2proxph": {"flex": 45}, "wrist": {"abd": 10}})");
+    ASSERT_EQ(runCliQuiet("sample --rig " + dir + "/rig.json --pose " + dir +
+                          "/pose.json --voxel 1.5 --out " + dir + "/bones.vdb"),
               0);
-    ASSERT_EQ(run("info " + dir + "/bones.vdb"), 0);
+    ASSERT_EQ(runCliQuiet("info " + dir + "/bones.vdb"), 0);
     VdbMetadata meta;
     const auto grids = readVdbFile(dir + "/bones.vdb", &meta);
     // The built-in hand comes with the built-in anatomy: bone, tendon, muscle, each valid.
@@ -160,16 +156,20 @@ TEST(Cli, PrepareSampleInfoOnTheBuiltInHand) {
     EXPECT_NE(meta.strings["pose"].find("2proxph"), std::string::npos);
     EXPECT_DOUBLE_EQ(meta.numbers["voxel_size_mm"], 1.5);
     // Bad input: one line, non-zero exit, no output file.
-    writeText(dir + "/badpose.json", R"({"6proxph": {"flex": 45}})");
-    EXPECT_NE(run("sample --rig " + dir + "/rig.json --pose " + dir +
-                  "/badpose.json --voxel 1 --out " + dir + "/bad.vdb"),
+    test::writeText(dir + "/badpose.json", R"({"6proxph": {"flex": 45}})");
+    EXPECT_NE(runCliQuiet("sample --rig " + dir + "/rig.json --pose " + dir +
+                          "/badpose.json --voxel 1 --out " + dir + "/bad.vdb"),
               0);
-    EXPECT_NE(run("sample --rig " + dir + "/rig.json --voxel -1 --out " + dir + "/bad.vdb"), 0);
-    EXPECT_NE(run("sample --rig " + dir + "/missing.json --voxel 1 --out " + dir + "/bad.vdb"), 0);
+    EXPECT_NE(runCliQuiet("sample --rig " + dir + "/rig.json --voxel -1 --out " + dir + "/bad.vdb"),
+              0);
+    EXPECT_NE(
+        runCliQuiet("sample --rig " + dir + "/missing.json --voxel 1 --out " + dir + "/bad.vdb"),
+        0);
     EXPECT_FALSE(std::filesystem::exists(dir + "/bad.vdb"));
-    EXPECT_NE(run("prepare --skeleton " + dir + "/nothing.obj --out " + dir + "/r2.json"), 0);
+    EXPECT_NE(runCliQuiet("prepare --skeleton " + dir + "/nothing.obj --out " + dir + "/r2.json"),
+              0);
     EXPECT_FALSE(std::filesystem::exists(dir + "/r2.json"));
-    EXPECT_EQ(run("no-such-subcommand"), 2 << 8); // std::system's status: exit code 2
+    EXPECT_EQ(runCliQuiet("no-such-subcommand"), 2 << 8); // std::system's status: exit code 2
     for (const std::string sub : {"prepare", "sample", "info", "demo", "skeleton"})
-        EXPECT_EQ(run(sub + " --help"), 0) << sub;
+        EXPECT_EQ(runCliQuiet(sub + " --help"), 0) << sub;
 }

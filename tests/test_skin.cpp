@@ -37,7 +37,7 @@ const Rig& builtinRig() {
     return rig;
 }
 
-const Rig& myohandRig(const std::string& dir) {
+const Rig& myohandSkinRig(const std::string& dir) {
     static const Rig rig = [&] {
         PrepareOptions options;
         options.skeleton = dir + "/bones.obj";
@@ -80,14 +80,24 @@ size_t organVoxelsOutsideSkin(const FrameResult& frame, size_t* insideOut = null
     return outside;
 }
 
-// Under the sanitizers the skin tests sample coarser voxels (test::sanitizedVoxel), same checks.
+// Under the sanitizers the thickness, surface and refit tests sample 1.5 mm voxels
+// (test::sanitizedVoxel), same checks. Not coarser: at 2.5 mm the grid misses the thin dorsal skin
+// over the finger joints (18 % of the built-in hand's control points off their thickness by more
+// than half a voxel). The enclosure checks stay at 1 mm: at 1.5 mm 0.14 % of the organ voxels fall
+// outside the skin grid (the bound is 0.1 %).
 double skinTestVoxel(double voxelMm) {
-    return test::sanitizedVoxel(voxelMm, 2.5);
+    return test::sanitizedVoxel(voxelMm, std::max(voxelMm, 1.5));
 }
+
+// The MyoHand skin tests take 5-10 minutes each under ASan (its skin rig's region fits and 1 mm
+// frames); the sanitized suite runs the built-in hand's skin tests, which go through the same code.
+#define HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS()                                               \
+    if (test::sanitizedRun())                                                                      \
+    GTEST_SKIP() << "MyoHand skin: Release suite only (built-in hand's skin tests cover the code)"
 
 void expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what) {
     FrameOptions options;
-    options.voxelSizeMm = skinTestVoxel(1.0);
+    options.voxelSizeMm = 1.0;
     const FrameResult frame = sampleFrame(rig, pose, options);
     size_t inside = 0;
     const size_t outside = organVoxelsOutsideSkin(frame, &inside);
@@ -171,6 +181,7 @@ TEST(Skin, EnclosesEveryOrganBuiltinHand) {
     const Rig& rig = builtinRig();
     expectEnclosed(rig, restPose(rig), "rest");
     expectEnclosed(rig, animationPose(rig, "fist", -1), "fist");
+    if (test::sanitizedRun()) return; // two poses are enough to exercise the code there
     expectEnclosed(rig, animationPose(rig, "spread", -1), "spread");
     for (int f : {3, 6})
         expectEnclosed(rig, animationPose(rig, "index-wave", f), "wave");
@@ -178,7 +189,8 @@ TEST(Skin, EnclosesEveryOrganBuiltinHand) {
 
 TEST(Skin, EnclosesEveryOrganMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
-    const Rig& rig = myohandRig(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    const Rig& rig = myohandSkinRig(dir);
     expectEnclosed(rig, restPose(rig), "MyoHand rest");
     expectEnclosed(rig, animationPose(rig, "fist", -1), "MyoHand fist");
     expectEnclosed(rig, animationPose(rig, "index-wave", 3), "MyoHand wave");
@@ -247,7 +259,8 @@ TEST(Skin, ThicknessAtControlPointsBuiltinHand) {
 
 TEST(Skin, ThicknessAtControlPointsMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
-    expectThickness(myohandRig(dir), 1.0, "MyoHand");
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    expectThickness(myohandSkinRig(dir), 1.0, "MyoHand");
 }
 
 // One main closed surface: every other piece of the skin grid is tiny. (The Euler
@@ -278,7 +291,8 @@ TEST(Skin, OneMainClosedSurfaceInTheRestPose) {
 
 TEST(Skin, OneMainClosedSurfaceInTheRestPoseMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
-    expectOneMainSurface(myohandRig(dir), 1.0, "MyoHand 1 mm");
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    expectOneMainSurface(myohandSkinRig(dir), 1.0, "MyoHand 1 mm");
 }
 
 // Index and middle fingers pressed together: their control points stop at the mid-surface

@@ -1,5 +1,6 @@
 #include "compare/Convergence.h"
 
+#include "core/Clock.h"
 #include "core/Error.h"
 #include "io/SvgPlot.h"
 #include "pipeline/Frame.h"
@@ -19,10 +20,6 @@
 namespace handvdb {
 
 namespace {
-
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// Peak resident memory of this process so far (VmHWM), bytes; 0 when unknown.
 double peakResidentBytes() {

@@ -100,10 +100,6 @@ void drawColorBar(PngImage& img, double scale) {
     }
 }
 
-uint8_t toByte(double v) {
-    return uint8_t(std::lround(std::clamp(v, 0.0, 1.0) * 255.0));
-}
-
 } // namespace
 
 Rgb divergingColor(double value, double scale) {
@@ -184,7 +180,7 @@ PngImage heatMapImage(const MeshDistanceQuery& surface, const std::vector<double
                 }
                 uint8_t* px = img.at(x, y);
                 for (int k = 0; k < 3; ++k)
-                    px[k] = toByte(color[k]);
+                    px[k] = unitToByte(color[k]);
             }
     });
     if (options.colorBar) drawColorBar(img, scale);

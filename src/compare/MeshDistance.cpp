@@ -14,7 +14,7 @@ namespace handvdb {
 namespace {
 
 /// Nearest point of segment s0-s1 to p, as the parameter t in [0, 1] along it.
-double closestOnSegment(const Vec3& p, const Vec3& s0, const Vec3& s1) {
+double closestSegmentParameter(const Vec3& p, const Vec3& s0, const Vec3& s1) {
     const Vec3 d = s1 - s0;
     const double dd = d.squaredNorm();
     if (!(dd > 0)) return 0.0;
@@ -47,7 +47,7 @@ Vec3 closestPointOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const V
     for (int e = 0; e < 3; ++e) {
         const Vec3& s0 = *corner[e];
         const Vec3& s1 = *corner[(e + 1) % 3];
-        const double t = closestOnSegment(p, s0, s1);
+        const double t = closestSegmentParameter(p, s0, s1);
         const Vec3 q = s0 + t * (s1 - s0);
         const double d = (p - q).squaredNorm();
         if (d < best) {
@@ -74,7 +74,7 @@ struct MeshDistanceQuery::Impl {
 
 namespace {
 
-void deviceError(void* userPtr, RTCError, const char* str) {
+void recordFirstEmbreeError(void* userPtr, RTCError, const char* str) {
     auto* error = static_cast<std::string*>(userPtr);
     if (error->empty()) *error = str ? str : "unknown Embree error";
 }
@@ -121,7 +121,7 @@ MeshDistanceQuery::MeshDistanceQuery(const TriangleMesh& mesh)
     Impl& im = *impl_;
     im.device = rtcNewDevice(nullptr);
     if (!im.device) throw Error("mesh distance: cannot create the Embree device");
-    rtcSetDeviceErrorFunction(im.device, deviceError, &im.error);
+    rtcSetDeviceErrorFunction(im.device, recordFirstEmbreeError, &im.error);
     im.scene = rtcNewScene(im.device);
     rtcSetSceneFlags(im.scene, RTC_SCENE_FLAG_ROBUST); // watertight rays for the images
     if (!mesh.triangles.empty()) {

@@ -17,6 +17,12 @@ using Mat3 = Eigen::Matrix3d;
 /// Rigid transform (rotation + translation), mm.
 using Rigid = Eigen::Isometry3d;
 
+constexpr double kPi = 3.14159265358979323846;
+
+/// Largest coordinate (mm) the readers accept: beyond 1 km it is not a hand, and it would
+/// overflow grids and hashes; refused before it reaches them.
+constexpr double kMaxCoordinateMm = 1e6;
+
 /// @brief Axis-aligned bounding box in mm. Empty when lo > hi on any axis.
 struct Aabb {
     Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());

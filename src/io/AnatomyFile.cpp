@@ -24,7 +24,6 @@ constexpr Form kBound{"pos_bone_mm", "center_bone_mm", "axis_bone", "side_bone",
 // Sizes beyond these are not a hand in mm; refused before they reach the sampler.
 constexpr double kMaxCurveRadiusMm = 50.0;
 constexpr double kMaxWrapSizeMm = 1000.0;
-constexpr double kMaxCoordinateMm = 1e6;
 
 Vec3 position(const JsonCursor& c) {
     const Vec3 p = c.vec3();

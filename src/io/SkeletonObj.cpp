@@ -23,9 +23,6 @@ std::string where(const std::string& path, size_t line) {
     return path + ":" + std::to_string(line) + ": ";
 }
 
-/// Coordinates beyond this (mm) are not a hand: refused before they overflow grids or hashes.
-constexpr double kMaxCoordinateMm = 1e6;
-
 double parseFinite(const std::string& token, const std::string& path, size_t line) {
     char* end = nullptr;
     const double v = std::strtod(token.c_str(), &end);

@@ -9,8 +9,6 @@ namespace handvdb {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 double wrapAngle(double a) {
     while (a < 0)
         a += 2 * kPi;

@@ -1,5 +1,6 @@
 #include "pipeline/Animate.h"
 
+#include "core/Clock.h"
 #include "core/Error.h"
 #include "core/OrganColors.h"
 #include "io/AtomicFile.h"
@@ -83,10 +84,6 @@ void stampContentUuid(const std::string& path, const std::string& nameForErrors)
     out.write(text, std::streamsize(kUuidLength));
     out.close();
     if (!out) throw Error(nameForErrors + ": cannot write the file header");
-}
-
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 std::string frameTag(int frame) {

@@ -1,5 +1,6 @@
 #include "pipeline/Demo.h"
 
+#include "core/Clock.h"
 #include "core/Error.h"
 #include "io/AtomicFile.h"
 #include "io/PngIo.h"
@@ -16,10 +17,6 @@
 namespace handvdb {
 
 namespace {
-
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 std::string format(const char* fmt, double a, double b = 0, double c = 0) {
     char buf[256];

@@ -7,7 +7,6 @@
 namespace handvdb {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 double tanHalfFovY(const Camera& c) { return std::tan(0.5 * c.fovYDegrees * kPi / 180.0); }
 } // namespace
 

@@ -36,7 +36,7 @@ Aabb CapsulePrimitive::bounds() const {
 }
 
 namespace {
-Vec3 closestOnSegment(const Vec3& p, const Vec3& a, const Vec3& b) {
+Vec3 closestPointOnSegment(const Vec3& p, const Vec3& a, const Vec3& b) {
     const Vec3 ab = b - a;
     const double len2 = ab.squaredNorm();
     const double t = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
@@ -45,11 +45,11 @@ Vec3 closestOnSegment(const Vec3& p, const Vec3& a, const Vec3& b) {
 } // namespace
 
 double CapsulePrimitive::value(const Vec3& p) const {
-    return (p - closestOnSegment(p, a_, b_)).norm() - radius_;
+    return (p - closestPointOnSegment(p, a_, b_)).norm() - radius_;
 }
 
 Vec3 CapsulePrimitive::gradient(const Vec3& p) const {
-    const Vec3 d = p - closestOnSegment(p, a_, b_);
+    const Vec3 d = p - closestPointOnSegment(p, a_, b_);
     const double n = d.norm();
     return n > 0.0 ? Vec3(d / n) : Vec3(0, 0, 1);
 }

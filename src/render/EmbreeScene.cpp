@@ -11,7 +11,9 @@
 
 namespace handvdb {
 
-namespace {
+// Named rather than anonymous: EmbreeScene::Impl holds these types, and a class with external
+// linkage must not hold members of an anonymous namespace (GCC -Wsubobject-linkage in unity builds).
+namespace embree_detail {
 
 /// A mesh organ, referenced (not copied) from the scene, plus what the renderer needs on top:
 /// whether its winding is flipped to face outward, and outward normals when it has none.
@@ -149,20 +151,20 @@ void fieldOccluded(const RTCOccludedFunctionNArguments* args) {
     }
 }
 
-void deviceError(void* userPtr, RTCError code, const char* str) {
+void recordEmbreeError(void* userPtr, RTCError code, const char* str) {
     auto* message = static_cast<std::string*>(userPtr);
     if (message->empty())
         message->assign("Embree error " + std::to_string(int(code)) + ": " + (str ? str : ""));
 }
 
-} // namespace
+} // namespace embree_detail
 
 struct EmbreeScene::Impl {
     RTCDevice device = nullptr;
     RTCScene scene = nullptr;
     std::string error;
-    std::vector<MeshData> meshes;
-    std::vector<FieldData> fields;
+    std::vector<embree_detail::MeshData> meshes;
+    std::vector<embree_detail::FieldData> fields;
     /// Per Embree geometry id: index into meshes (>= 0) or -(1 + index into fields).
     std::vector<int> geometry;
 
@@ -180,7 +182,7 @@ EmbreeScene::EmbreeScene(const RenderScene& scene, const FieldMarchOptions& marc
     Impl& im = *impl_;
     im.device = rtcNewDevice(nullptr);
     if (!im.device) throw Error("render: cannot create the Embree device");
-    rtcSetDeviceErrorFunction(im.device, deviceError, &im.error);
+    rtcSetDeviceErrorFunction(im.device, embree_detail::recordEmbreeError, &im.error);
     im.scene = rtcNewScene(im.device);
     rtcSetSceneFlags(im.scene, RTC_SCENE_FLAG_ROBUST);
 
@@ -210,7 +212,7 @@ EmbreeScene::EmbreeScene(const RenderScene& scene, const FieldMarchOptions& marc
                     if (v >= src.vertices.size())
                         throw Error("render: organ '" + organ.name +
                                     "' has a triangle index out of range");
-            MeshData m;
+            embree_detail::MeshData m;
             m.organ = int(k);
             m.mesh = &src;
             m.flipped = meshVolume(src) < 0.0;
@@ -261,19 +263,19 @@ EmbreeScene::EmbreeScene(const RenderScene& scene, const FieldMarchOptions& marc
             im.meshes.push_back(std::move(m));
         } else {
             if (organ.field->empty()) continue;
-            FieldData f;
+            embree_detail::FieldData f;
             f.organ = int(k);
             f.field = organ.field.get();
             f.march = march;
             f.mask = mask;
             im.fields.push_back(f);
-            FieldData* data = &im.fields.back();
+            embree_detail::FieldData* data = &im.fields.back();
             RTCGeometry geom = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_USER);
             rtcSetGeometryUserPrimitiveCount(geom, unsigned(organ.field->primitives().size()));
             rtcSetGeometryUserData(geom, data);
-            rtcSetGeometryBoundsFunction(geom, fieldBounds, data);
-            rtcSetGeometryIntersectFunction(geom, fieldIntersect);
-            rtcSetGeometryOccludedFunction(geom, fieldOccluded);
+            rtcSetGeometryBoundsFunction(geom, embree_detail::fieldBounds, data);
+            rtcSetGeometryIntersectFunction(geom, embree_detail::fieldIntersect);
+            rtcSetGeometryOccludedFunction(geom, embree_detail::fieldOccluded);
             rtcSetGeometryMask(geom, mask);
             rtcCommitGeometry(geom);
             const unsigned id = rtcAttachGeometry(im.scene, geom);
@@ -290,10 +292,10 @@ EmbreeScene::~EmbreeScene() = default;
 
 SurfaceHit EmbreeScene::intersect(const Vec3& origin, const Vec3& dir, double tNear, double tFar,
                                   unsigned mask) const {
-    RayContext rc;
-    initRayContext(origin, dir, tFar, rc);
+    embree_detail::RayContext rc;
+    embree_detail::initRayContext(origin, dir, tFar, rc);
     RTCRayHit rh;
-    rh.ray = makeRay(origin, dir, tNear, tFar, mask);
+    rh.ray = embree_detail::makeRay(origin, dir, tNear, tFar, mask);
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
@@ -303,7 +305,7 @@ SurfaceHit EmbreeScene::intersect(const Vec3& origin, const Vec3& dir, double tN
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
     const int g = impl_->geometry[rh.hit.geomID];
     if (g >= 0) {
-        const MeshData& m = impl_->meshes[size_t(g)];
+        const embree_detail::MeshData& m = impl_->meshes[size_t(g)];
         const auto tri = m.triangle(rh.hit.primID);
         const Vec3& a = m.mesh->vertices[tri[0]];
         const Vec3& b = m.mesh->vertices[tri[1]];
@@ -317,7 +319,7 @@ SurfaceHit EmbreeScene::intersect(const Vec3& origin, const Vec3& dir, double tN
         hit.normal = n.norm() > 1e-12 ? n.normalized() : hit.faceNormal;
         hit.frontFacing = hit.faceNormal.dot(dir) < 0.0;
     } else {
-        const FieldData& f = impl_->fields[size_t(-g - 1)];
+        const embree_detail::FieldData& f = impl_->fields[size_t(-g - 1)];
         hit.t = rc.bestT;
         hit.organ = f.organ;
         const Vec3 p = origin + hit.t * dir;
@@ -331,9 +333,9 @@ SurfaceHit EmbreeScene::intersect(const Vec3& origin, const Vec3& dir, double tN
 
 bool EmbreeScene::occluded(const Vec3& origin, const Vec3& dir, double tNear, double tFar,
                            unsigned mask) const {
-    RayContext rc;
-    initRayContext(origin, dir, tFar, rc);
-    RTCRay ray = makeRay(origin, dir, tNear, tFar, mask);
+    embree_detail::RayContext rc;
+    embree_detail::initRayContext(origin, dir, tFar, rc);
+    RTCRay ray = embree_detail::makeRay(origin, dir, tNear, tFar, mask);
     rtcOccluded1(impl_->scene, &rc.context, &ray);
     return ray.tfar < 0.0f;
 }

@@ -20,7 +20,6 @@ namespace handvdb {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kPi = 3.14159265358979323846;
 /// mm: restart distance past a surface and offset of secondary-ray origins off it. Far above the
 /// float precision of mesh vertices at hand coordinates (~1e-5 mm), far below any organ's size.
 constexpr double kSurfaceEpsilon = 1e-2;
@@ -100,8 +99,6 @@ struct Tracer {
     }
 };
 
-uint8_t toByte(double v) { return uint8_t(std::lround(std::min(1.0, std::max(0.0, v)) * 255.0)); }
-
 } // namespace
 
 RenderImage renderScene(const RenderScene& scene, const Camera& camera,
@@ -168,7 +165,7 @@ RenderImage renderScene(const RenderScene& scene, const Camera& camera,
                                         rng, nullptr);
                             color /= double(s * s);
                         }
-                        for (int c = 0; c < 3; ++c) image.rgb[3 * i + c] = toByte(color[c]);
+                        for (int c = 0; c < 3; ++c) image.rgb[3 * i + c] = unitToByte(color[c]);
                         if (first) {
                             image.depth[i] = first.t;
                             image.organ[i] = first.organ;

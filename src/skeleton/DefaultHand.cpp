@@ -11,7 +11,6 @@ namespace handvdb {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kJointGapMm = 0.6; ///< cartilage stand-in between articulating bones
 
 double radians(double degrees) { return degrees * kPi / 180.0; }
@@ -610,7 +609,7 @@ LongBoneSpec distalSpec(int ray, const LongBoneSpec& parent) {
 
 /// Rotation at a joint: flexion about the parent's lateral axis (positive flexes palmarly), then
 /// abduction about its dorsal axis (positive towards the radial side of the hand).
-Mat3 jointRotation(const BoneFrame& parent, double flexionDeg, double abductionDeg) {
+Mat3 anatomicalJointRotation(const BoneFrame& parent, double flexionDeg, double abductionDeg) {
     const Mat3 flex = Eigen::AngleAxisd(radians(flexionDeg), parent.lateral).toRotationMatrix();
     const Mat3 abd = Eigen::AngleAxisd(radians(abductionDeg), parent.dorsal).toRotationMatrix();
     return abd * flex;
@@ -872,7 +871,7 @@ void buildDefaultHand(std::vector<NamedMesh>& bones, std::vector<DefaultHandJoin
                                    : (k == 1 && !thumb) ? L.pipFlexion
                                                         : L.dipFlexion;
             const Vec3 centre = parentFrame.toWorld(parent.length - parent.headRadius, 0.0, 0.0);
-            BoneFrame f = rotatedFrame(parentFrame, jointRotation(parentFrame, flexion, 0.0));
+            BoneFrame f = rotatedFrame(parentFrame, anatomicalJointRotation(parentFrame, flexion, 0.0));
             const double depth =
                 spec.socketRadius -
                 std::sqrt(spec.socketRadius * spec.socketRadius - spec.rimRadius * spec.rimRadius);

@@ -6,7 +6,7 @@
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "HANDVDB_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
 endif()
-add_library(handvdb_fuzz_readers OBJECT
+set(HANDVDB_FUZZ_READER_SOURCES
   ${CMAKE_SOURCE_DIR}/src/io/SkeletonObj.cpp
   ${CMAKE_SOURCE_DIR}/src/io/JsonUtil.cpp
   ${CMAKE_SOURCE_DIR}/src/io/RigFile.cpp
@@ -16,6 +16,11 @@ add_library(handvdb_fuzz_readers OBJECT
   ${CMAKE_SOURCE_DIR}/src/animation/Animation.cpp
   ${CMAKE_SOURCE_DIR}/src/core/TriangleMesh.cpp
   ${CMAKE_SOURCE_DIR}/src/field/Hrbf.cpp)
+# In the library these files stay out of the unity batches: a batch object that also held one of
+# them would be pulled from the archive for its other files and define the reader twice.
+set_source_files_properties(${HANDVDB_FUZZ_READER_SOURCES} DIRECTORY ${CMAKE_SOURCE_DIR}
+                            PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+add_library(handvdb_fuzz_readers OBJECT ${HANDVDB_FUZZ_READER_SOURCES})
 target_compile_options(handvdb_fuzz_readers PRIVATE -fsanitize=fuzzer-no-link)
 target_link_libraries(handvdb_fuzz_readers PRIVATE handvdb_lib)
 

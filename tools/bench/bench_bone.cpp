@@ -131,7 +131,7 @@ bench::Registration fitReg("hrbf_fit", [](const bench::Options& opt, nlohmann::j
     out["log_log_slope_seconds_vs_centres"] = logLogSlope(xs, ts);
 });
 
-bench::Registration evalReg("hrbf_eval", [](const bench::Options& opt, nlohmann::json& out) {
+bench::Registration hrbfEvalReg("hrbf_eval", [](const bench::Options& opt, nlohmann::json& out) {
     const std::vector<size_t> sizes = opt.quick ? std::vector<size_t>{100} : std::vector<size_t>{50, 100, 200, 400};
     const double peak = peakGflopsPerCore();
     out["cpu_model"] = cpuModel();

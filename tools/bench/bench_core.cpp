@@ -4,7 +4,7 @@
 
 namespace {
 using namespace handvdb;
-bench::Registration reg("mesh_area", [](const bench::Options&, nlohmann::json& out) {
+bench::Registration meshAreaReg("mesh_area", [](const bench::Options&, nlohmann::json& out) {
     TriangleMesh m;
     m.vertices = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};
     m.triangles = {{0, 1, 2}};

@@ -103,7 +103,7 @@ openvdb::FloatGrid::Ptr bonesLevelSet(const std::vector<NamedMesh>& bones, doubl
     return openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*xf, points, triangles, 3.0f);
 }
 
-bench::Registration reg("mesh", [](const bench::Options& opt, nlohmann::json& out) {
+bench::Registration meshReg("mesh", [](const bench::Options& opt, nlohmann::json& out) {
     const int repeats = opt.quick ? 1 : 7; // best of 7: the machine is shared and noisy
     // Sphere of radius 40 mm at 0.5 mm voxels (radius 80 voxels), band 3 voxels each side.
     const float radius = opt.quick ? 20.0f : 40.0f;

@@ -13,7 +13,7 @@
 namespace {
 using namespace handvdb;
 
-bench::Registration reg("render_rays", [](const bench::Options& opt, nlohmann::json& out) {
+bench::Registration renderRaysReg("render_rays", [](const bench::Options& opt, nlohmann::json& out) {
     const auto organs = fingerDemoOrgans();
     RenderScene meshScene, fieldScene;
     size_t triangles = 0, primitives = 0;

@@ -4,6 +4,7 @@
 #include "Bench.h"
 
 #include "animation/Animation.h"
+#include "core/Clock.h"
 #include "pipeline/Frame.h"
 #include "pipeline/OrganFields.h"
 #include "pipeline/Prepare.h"
@@ -16,10 +17,6 @@
 
 namespace {
 using namespace handvdb;
-
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // One skin update: build the organ functions (placing the points, fitting the regions), then
 // sample the skin's level set.
@@ -61,7 +58,7 @@ nlohmann::json benchHand(const Rig& rig, const std::string& samplesDir, bool qui
     return out;
 }
 
-bench::Registration reg("skin", [](const bench::Options& opt, nlohmann::json& out) {
+bench::Registration skinReg("skin", [](const bench::Options& opt, nlohmann::json& out) {
     const std::string samples = std::string(HANDVDB_BENCH_SOURCE_DIR) + "/samples/animations";
     PrepareOptions builtin;
     builtin.skin = "builtin";
@@ -77,7 +74,7 @@ bench::Registration reg("skin", [](const bench::Options& opt, nlohmann::json& ou
 // Cost of one evaluation of the skin's function and of the internal structure under it, single
 // thread, at the centres of every third voxel of the rest pose's skin band at 1 mm (the points
 // the sampler visits).
-bench::Registration evalReg("skin_eval", [](const bench::Options&, nlohmann::json& out) {
+bench::Registration skinEvalReg("skin_eval", [](const bench::Options&, nlohmann::json& out) {
     PrepareOptions builtin;
     builtin.skin = "builtin";
     const Rig rig = prepareRig(builtin).rig;

@@ -26,7 +26,7 @@ struct MeshArgs {
 };
 
 /// A grid name as a file name: anything but letters, digits, '-', '_' and '.' becomes '_'.
-std::string fileStem(const std::string& name, size_t index) {
+std::string indexedFileStem(const std::string& name, size_t index) {
     if (name.empty()) return "grid" + std::to_string(index);
     std::string s = name;
     for (char& c : s)
@@ -84,15 +84,15 @@ void runMesh(const MeshArgs& args) {
         const openvdb::FloatGrid& grid = *levelSets[i];
         OrganMesh organ{grid.getName(), marchingTetrahedra(grid)};
         const std::string path =
-            (std::filesystem::path(args.outDir) / (fileStem(grid.getName(), i) + (ply ? ".ply" : ".obj"))).string();
+            (std::filesystem::path(args.outDir) / (indexedFileStem(grid.getName(), i) + (ply ? ".ply" : ".obj"))).string();
         if (ply) writeMeshPly(organ.mesh, organColor(organ.organ), path);
-        else writeMeshObj(organ.mesh, fileStem(grid.getName(), i), organColor(organ.organ), path);
+        else writeMeshObj(organ.mesh, indexedFileStem(grid.getName(), i), organColor(organ.organ), path);
         char line[512];
         std::snprintf(line, sizeof(line), "%s: %zu triangles, area %.2f mm^2, volume %.2f mm^3 -> %s",
                       grid.getName().c_str(), organ.mesh.triangles.size(), meshArea(organ.mesh),
                       meshVolume(organ.mesh), path.c_str());
         std::cout << line << "\n";
-        if (organ.organ.empty()) organ.organ = fileStem(organ.organ, i);
+        if (organ.organ.empty()) organ.organ = indexedFileStem(organ.organ, i);
         organs.push_back(std::move(organ));
     }
     const std::string scene = (std::filesystem::path(args.outDir) / (ply ? "scene.ply" : "scene.obj")).string();

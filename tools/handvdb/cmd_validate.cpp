@@ -2,6 +2,7 @@
 // function, with diff images and silhouette/depth metrics (render/Validation.h).
 #include "Commands.h"
 
+#include "core/Clock.h"
 #include "core/Error.h"
 #include "io/RigFile.h"
 #include "pipeline/Frame.h"
@@ -25,10 +26,6 @@ struct ValidateArgs {
     int width = 512, height = 512;
     int ao = 8;
 };
-
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 void runValidate(const ValidateArgs& a) {
     if (a.width <= 0 || a.height <= 0 || a.width > 16384 || a.height > 16384)
