@@ -81,17 +81,32 @@ target_compile_definitions(handvdb_tests PRIVATE
 add_dependencies(handvdb_tests handvdb)
 include(GoogleTest)
 if(HANDVDB_SANITIZE)
-  # Under the sanitizers the suite runs as a few processes, each taking every Nth test (GoogleTest
-  # sharding), instead of one process per test: what a test file builds once per process (a rig,
-  # an anatomy) is then built once per shard, not once per test, and ASan makes each build about
-  # ten times slower (docs/errors.md, "Sanitizers").
-  set(HANDVDB_TEST_SHARDS 6 CACHE STRING "Processes the sanitized suite is split into")
-  math(EXPR lastShard "${HANDVDB_TEST_SHARDS} - 1")
-  foreach(shard RANGE ${lastShard})
-    add_test(NAME handvdb_tests_shard_${shard} COMMAND handvdb_tests)
-    set_tests_properties(handvdb_tests_shard_${shard} PROPERTIES TIMEOUT 2400 ENVIRONMENT
-      "GTEST_TOTAL_SHARDS=${HANDVDB_TEST_SHARDS};GTEST_SHARD_INDEX=${shard}")
+  # Under the sanitizers the suite runs as one process per test file (a GoogleTest filter of the
+  # file's test suites) instead of one process per test: what a file builds once per process (a
+  # rig, an anatomy, the skin rigs) is then built once, and ASan makes each build about ten times
+  # slower (docs/errors.md, "Sanitizers"). A suite name belongs to one file only.
+  foreach(src ${HANDVDB_TEST_SOURCES})
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${src})
+    file(STRINGS ${src} testLines REGEX "^TEST(_F)?\\([A-Za-z0-9_]+,")
+    set(suiteFilters "")
+    foreach(line ${testLines})
+      string(REGEX REPLACE "^TEST(_F)?\\(([A-Za-z0-9_]+),.*" "\\2.*" suiteFilter "${line}")
+      list(APPEND suiteFilters ${suiteFilter})
+    endforeach()
+    list(REMOVE_DUPLICATES suiteFilters)
+    if(suiteFilters)
+      string(REPLACE ";" ":" filter "${suiteFilters}")
+      get_filename_component(testFile ${src} NAME_WE)
+      add_test(NAME ${testFile} COMMAND handvdb_tests --gtest_filter=${filter})
+      set_tests_properties(${testFile} PROPERTIES TIMEOUT 2400)
+    endif()
   endforeach()
+  # Start the longest files first so that the two at a time finish together (seconds measured
+  # under ASan on 2 cores, docs/performance.md "Build time and CI"; ctest keeps its own
+  # measurements after the first run).
+  set_tests_properties(test_anatomy PROPERTIES COST 174)
+  set_tests_properties(test_animation PROPERTIES COST 136)
+  set_tests_properties(test_skin PROPERTIES COST 106)
 else()
   gtest_discover_tests(handvdb_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endif()

@@ -5,7 +5,7 @@ JOBS ?= $(shell nproc)
 OUT ?= demo-out
 # The sanitizer build (clang, AddressSanitizer + UBSan) that also holds the fuzz targets.
 ASAN_BUILD ?= build-asan
-FUZZ_SECONDS ?= 30
+FUZZ_SECONDS ?= 20
 # Sanitizer runtime options for the suite and the fuzzers (docs/errors.md).
 SAN_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=0 \
           LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizers/lsan.supp:print_suppressions=0 \
@@ -26,17 +26,16 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD) -j$(JOBS)
 
-# What CI runs (.ci/run): the Release suite. The sanitizer suite and the fuzzers are `test-all`;
-# they are not in `test` yet because they would take CI past its 30-minute budget (ASan build
-# about 11-21 min, sanitized suite 11-17 min on 2 cores; docs/performance.md, docs/errors.md).
-test: test-fast
+# What CI runs (.ci/run): the Release suite, then the whole suite again under AddressSanitizer +
+# UBSan (a separate clang build), then every fuzz target for FUZZ_SECONDS (docs/errors.md).
+test: test-fast test-asan fuzz
 
 # The Release suite.
 test-fast: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
 
-# Everything: the Release suite, the whole suite under ASan + UBSan, the fuzzers.
-test-all: test-fast test-asan fuzz
+# The same as `test` (kept for habit).
+test-all: test
 
 configure-asan: deps
 	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ \

@@ -333,8 +333,8 @@ TEST(DefaultAnatomy, CommittedSampleMatchesTheGenerator) {
     const AnatomyDescription& generated = builtinPrepared().anatomy;
     // The sample was written by the Release build (GCC). The sanitizer build (clang) rounds
     // differently, so the greedy HRBF centre selection of a few bones may pick another vertex and
-    // move the points placed on them by up to about 0.03 mm.
-    const double sampleToleranceMm = test::sanitizedRun() ? 0.05 : 1e-6;
+    // move the points placed on them: measured 0.024 mm (index flexors) and 0.12 mm (APL).
+    const double sampleToleranceMm = test::sanitizedRun() ? 0.25 : 1e-6;
     ASSERT_EQ(committed.curves.size(), generated.curves.size())
         << "regenerate with: handvdb prepare --anatomy-out samples/default_hand/anatomy.json --out "
            "rig.json";

@@ -24,6 +24,9 @@ int runShell(const std::string& command) {
 }
 
 TEST(Blender, ImportsTheSequenceChecksGridsAndFramesAndMeshesAGrid) {
+    // Blender is not built with the sanitizers, and the files it reads are written by code the
+    // other tests run there (84 s under ASan for no extra checking).
+    if (test::sanitizedRun()) GTEST_SKIP() << "Blender import: Release suite only";
     if (runShell("command -v blender >/dev/null 2>&1") != 0)
         GTEST_SKIP() << "blender is not on PATH (tools/install-deps.sh installs it); skipping the "
                         "Blender import check";

@@ -123,7 +123,7 @@ pid_t spawnCli(const std::vector<std::string>& args, const std::string& logPath)
 
 } // namespace
 
-TEST(AtomicFile, TheFileBeingWrittenHasNoNameUntilItIsComplete) {
+TEST(AtomicWrite, TheFileBeingWrittenHasNoNameUntilItIsComplete) {
     const std::string dir = test::scratchDir("atomic_unnamed");
     const std::string path = dir + "/out.txt";
     writeTextFileAtomically(path, "old");

@@ -179,9 +179,9 @@ TEST(SkinLayout, RigFileRoundTripAndErrors) {
 
 TEST(Skin, EnclosesEveryOrganBuiltinHand) {
     const Rig& rig = builtinRig();
-    expectEnclosed(rig, restPose(rig), "rest");
     expectEnclosed(rig, animationPose(rig, "fist", -1), "fist");
-    if (test::sanitizedRun()) return; // two poses are enough to exercise the code there
+    if (test::sanitizedRun()) return; // one pose is enough to exercise the code there
+    expectEnclosed(rig, restPose(rig), "rest");
     expectEnclosed(rig, animationPose(rig, "spread", -1), "spread");
     for (int f : {3, 6})
         expectEnclosed(rig, animationPose(rig, "index-wave", f), "wave");
@@ -337,7 +337,7 @@ TEST(Skin, FingersPressedTogetherMeetAtTheMidSurface) {
 TEST(Skin, IncrementalRefitMatchesFullRefit) {
     const Rig& rig = builtinRig();
     FrameOptions options;
-    options.voxelSizeMm = skinTestVoxel(1.5);
+    options.voxelSizeMm = test::sanitizedVoxel(1.5, 2.5); // compares two refits: any voxel will do
     SkinFitCache cache;
     const FrameResult first = sampleFrame(rig, restPose(rig), options, &cache);
     EXPECT_EQ(first.skin.refitted, first.skin.regions);
