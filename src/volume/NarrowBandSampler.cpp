@@ -101,9 +101,13 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
 
     if (options.renormalize && grid->activeVoxelCount() > 0) {
         // The HRBF quotient f/|grad f| is a distance only to first order: re-initialise it.
+        // WENO5 with forward Euler steps: half the cost of TVD-RK2, fewer voxels flagged by
+        // checkLevelSet's Eikonal check, the surface moves by 0.002-0.003 mm on average at 0.5 mm
+        // voxels. First order would be 6.7x cheaper but flags twice the bound on the tendons
+        // (docs/performance.md, "What the renormalisation costs and buys").
         openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(*grid);
         tracker.setSpatialScheme(openvdb::math::HJWENO5_BIAS);
-        tracker.setTemporalScheme(openvdb::math::TVD_RK2);
+        tracker.setTemporalScheme(openvdb::math::TVD_RK1);
         tracker.setNormCount(int(std::ceil(2 * options.halfWidthVoxels)) + 2);
         tracker.normalize();
         trimBand(*grid);
