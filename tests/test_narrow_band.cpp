@@ -3,11 +3,15 @@
 #include "field/Hrbf.h"
 #include "io/SkeletonObj.h"
 #include "organs/BoneField.h"
+#include "polygonize/MarchingTetrahedra.h"
 #include "skeleton/DefaultHand.h"
 #include "skeleton/Rig.h"
 #include "volume/NarrowBandSampler.h"
 
+#include <openvdb/tools/Composite.h>
 #include <openvdb/tools/LevelSetMeasure.h>
+#include <openvdb/tools/LevelSetSphere.h>
+#include <openvdb/tools/LevelSetUtil.h>
 #include <tbb/global_control.h>
 
 #include <cmath>
@@ -29,6 +33,16 @@ class SpherePrimitive : public FieldPrimitive {
   private:
     Vec3 c_;
     double r_;
+};
+
+// A sphere whose function is `slope` times its distance: steeper than a distance.
+class SteepSpherePrimitive : public SpherePrimitive {
+  public:
+    SteepSpherePrimitive(Vec3 c, double r, double slope) : SpherePrimitive(c, r), slope_(slope) {}
+    double value(const Vec3& p) const override { return slope_ * SpherePrimitive::value(p); }
+
+  private:
+    double slope_;
 };
 
 std::vector<Vec3> spherePoints(const Vec3& c, double r, int n) {
@@ -72,6 +86,72 @@ TEST(NarrowBand, AnalyticSphereIsAValidLevelSet) {
     // Deep inside and far outside: the background with the right sign.
     EXPECT_LT(acc.getValue(openvdb::Coord(int(c.x() / h), int(c.y() / h), int(c.z() / h))), 0.f);
     EXPECT_GT(acc.getValue(openvdb::Coord(1000, 0, 0)), 0.f);
+}
+
+// A function 12x steeper than a distance: at 0.5 mm voxels it changes by 6 mm per voxel, so at
+// most places no voxel next to the surface reads within the band (1.5 mm). The sampler keeps the
+// voxels on both sides of each such sign change, and the renormalisation gives them distances:
+// the surface is closed and where it should be.
+TEST(NarrowBand, SteepFunctionGivesAClosedSurface) {
+    const Vec3 c(0.2, 0.1, -0.3);
+    const double r = 6.0, h = 0.5;
+    const OrganField field("bone", {std::make_shared<SteepSpherePrimitive>(c, r, 12.0)});
+    NarrowBandOptions opt;
+    opt.voxelSizeMm = h;
+    auto grid = sampleNarrowBand(field, {c + Vec3(r, 0, 0)}, "bone", opt);
+    EXPECT_EQ(levelSetProblems(*grid, 8), "");
+    const TriangleMesh mesh = marchingTetrahedra(*grid);
+    const MeshTopology topology = meshTopology(mesh);
+    EXPECT_EQ(topology.boundaryEdges, 0u);
+    EXPECT_EQ(topology.components, 1u);
+    EXPECT_EQ(topology.eulerCharacteristic, 2);
+    EXPECT_NEAR(meshArea(mesh), 4 * M_PI * r * r, 0.03 * 4 * M_PI * r * r);
+}
+
+// Every tile and every voxel beyond the band carries the function's sign: nothing far from the
+// sphere reads inside (signedFloodFill alone once marked a 4096-voxel column above the skin
+// inside), and the inside is where the sphere is.
+TEST(NarrowBand, InsideIsOnlyWhereTheFunctionIsNegative) {
+    const Vec3 c(30, -20, 10);
+    const double r = 7.0, h = 0.5;
+    const OrganField field("bone", {std::make_shared<SpherePrimitive>(c, r)});
+    NarrowBandOptions opt;
+    opt.voxelSizeMm = h;
+    auto grid = sampleNarrowBand(field, {c + Vec3(0, 0, r)}, "bone", opt);
+    const openvdb::CoordBBox inside =
+        openvdb::tools::sdfInteriorMask(*grid)->evalActiveVoxelBoundingBox();
+    for (int a = 0; a < 3; ++a) {
+        EXPECT_GE(inside.min()[a] * h, c[a] - r - h) << a;
+        EXPECT_LE(inside.max()[a] * h, c[a] + r + h) << a;
+    }
+    auto acc = grid->getConstAccessor();
+    for (const openvdb::Coord far : {openvdb::Coord(0, 0, 0), openvdb::Coord(60, -40, 4000),
+                                     openvdb::Coord(-3000, 0, 20), openvdb::Coord(60, 5000, 20)})
+        EXPECT_GT(acc.getValue(far), 0.f) << far;
+}
+
+// A ball with a cavity, a smaller ball inside the cavity and a separate speck: only the ball is
+// left, solid.
+TEST(NarrowBand, KeepLargestPieceDropsSpecksAndFillsCavities) {
+    using openvdb::tools::createLevelSetSphere;
+    const float h = 0.5f;
+    auto grid = createLevelSetSphere<openvdb::FloatGrid>(20.f, openvdb::Vec3f(0), h);
+    openvdb::tools::csgDifference(
+        *grid, *createLevelSetSphere<openvdb::FloatGrid>(5.f, openvdb::Vec3f(3, 0, 0), h));
+    openvdb::tools::csgUnion(
+        *grid, *createLevelSetSphere<openvdb::FloatGrid>(2.f, openvdb::Vec3f(3, 0, 0), h));
+    openvdb::tools::csgUnion(
+        *grid, *createLevelSetSphere<openvdb::FloatGrid>(3.f, openvdb::Vec3f(30, 0, 0), h));
+    ASSERT_EQ(meshTopology(marchingTetrahedra(*grid)).components, 4u);
+    keepLargestPiece(*grid);
+    EXPECT_EQ(levelSetProblems(*grid, 8), "");
+    const TriangleMesh mesh = marchingTetrahedra(*grid);
+    const MeshTopology topology = meshTopology(mesh);
+    EXPECT_EQ(topology.boundaryEdges, 0u);
+    EXPECT_EQ(topology.components, 1u);
+    EXPECT_EQ(topology.eulerCharacteristic, 2);
+    const double ball = 4.0 / 3 * M_PI * 20 * 20 * 20;
+    EXPECT_NEAR(meshVolume(mesh), ball, 0.005 * ball);
 }
 
 TEST(NarrowBand, HrbfSphereMatchesAnalyticArea) {

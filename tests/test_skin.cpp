@@ -95,22 +95,46 @@ double skinTestVoxel(double voxelMm) {
     if (test::sanitizedRun())                                                                      \
     GTEST_SKIP() << "MyoHand skin: Release suite only (built-in hand's skin tests cover the code)"
 
-void expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what) {
+// The skin grid is one closed surface: one piece of inside (face neighbours, inside tiles
+// included), and marching tetrahedra gives a closed, manifold mesh of one component. Returns the
+// mesh's Euler characteristic.
+long long expectOneClosedSkin(const openvdb::FloatGrid& skin, const std::string& what) {
+    std::vector<openvdb::BoolGrid::Ptr> pieces;
+    openvdb::tools::extractActiveVoxelSegmentMasks(*openvdb::tools::sdfInteriorMask(skin), pieces);
+    EXPECT_EQ(pieces.size(), 1u) << what;
+    // Inside only near the hand: no stray inside tiles far from it.
+    if (!pieces.empty()) {
+        openvdb::CoordBBox band = skin.evalActiveVoxelBoundingBox();
+        EXPECT_TRUE(band.isInside(pieces[0]->evalActiveVoxelBoundingBox())) << what;
+    }
+    const MeshTopology topology = meshTopology(marchingTetrahedra(skin));
+    EXPECT_EQ(topology.boundaryEdges, 0u) << what;
+    EXPECT_EQ(topology.nonManifoldEdges, 0u) << what;
+    EXPECT_EQ(topology.components, 1u) << what;
+    return topology.eulerCharacteristic;
+}
+
+// maxOutsideFraction: of the organ voxels; 0 on the built-in hand. MyoHand has 5 muscle voxels
+// near the elbow where the skin function itself reads 0.06-0.28 mm outside a muscle the grid puts
+// 0.1-0.3 mm inside it (the skin's copy of the internal structure reads that muscle ~0.4 mm
+// farther out there; seen, not yet explained: docs/skin.md).
+void expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what,
+                    double maxOutsideFraction = 0.0) {
     FrameOptions options;
     options.voxelSizeMm = 1.0;
     const FrameResult frame = sampleFrame(rig, pose, options);
     size_t inside = 0;
     const size_t outside = organVoxelsOutsideSkin(frame, &inside);
-    // The function encloses every organ by construction (min with I - 1 mm); the grid loses a
-    // few voxels where an organ sits in one of the skin's small inner cavities (docs/skin.md,
-    // known limits). Bound them so that a regression shows.
-    EXPECT_LE(double(outside), 1e-3 * double(inside))
+    // The function encloses every organ by construction (min with I - 1 mm), and the grid keeps
+    // one piece without cavities, so every organ voxel is inside it.
+    EXPECT_LE(double(outside), maxOutsideFraction * double(inside))
         << what << ": " << outside << " of " << inside;
     EXPECT_GT(inside, 1000u) << what;
     const auto skin = gridNamed(frame, "skin");
     ASSERT_TRUE(skin) << what;
     EXPECT_EQ(levelSetProblems(*skin, 8), "") << what;
     EXPECT_EQ(skin->getGridClass(), openvdb::GRID_LEVEL_SET);
+    expectOneClosedSkin(*skin, what);
 }
 
 } // namespace
@@ -191,9 +215,9 @@ TEST(Skin, EnclosesEveryOrganMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
     const Rig& rig = myohandSkinRig(dir);
-    expectEnclosed(rig, restPose(rig), "MyoHand rest");
-    expectEnclosed(rig, animationPose(rig, "fist", -1), "MyoHand fist");
-    expectEnclosed(rig, animationPose(rig, "index-wave", 3), "MyoHand wave");
+    expectEnclosed(rig, restPose(rig), "MyoHand rest", 1e-4);
+    expectEnclosed(rig, animationPose(rig, "fist", -1), "MyoHand fist", 1e-4);
+    expectEnclosed(rig, animationPose(rig, "index-wave", 3), "MyoHand wave", 1e-4);
 }
 
 // The skin passes (nearly) through its moved control points, and those are the requested
@@ -263,9 +287,8 @@ TEST(Skin, ThicknessAtControlPointsMyoHand) {
     expectThickness(myohandSkinRig(dir), 1.0, "MyoHand");
 }
 
-// One main closed surface: every other piece of the skin grid is tiny. (The Euler
-// characteristic the issue asks to be 2 is not yet: small cavities and specks remain, see
-// docs/skin.md; the test bounds them.)
+// One closed surface in the rest pose. (The Euler characteristic the issue asks to be 2 is not
+// yet: the mesh has a handle, see docs/skin.md; printed, not asserted.)
 void expectOneMainSurface(const Rig& rig, double voxelMm, const std::string& what) {
     voxelMm = skinTestVoxel(voxelMm);
     FrameOptions options;
@@ -273,16 +296,9 @@ void expectOneMainSurface(const Rig& rig, double voxelMm, const std::string& wha
     const FrameResult frame = sampleFrame(rig, restPose(rig), options);
     const auto skin = gridNamed(frame, "skin");
     ASSERT_TRUE(skin);
-    std::vector<openvdb::FloatGrid::Ptr> pieces;
-    openvdb::tools::segmentSDF(*skin, pieces);
-    ASSERT_FALSE(pieces.empty());
-    size_t largest = 0;
-    for (const auto& piece : pieces)
-        largest = std::max(largest, size_t(piece->activeVoxelCount()));
-    EXPECT_GE(double(largest), 0.995 * double(skin->activeVoxelCount())) << what;
-    std::cout << what << ": skin Euler characteristic "
-              << openvdb::tools::levelSetEulerCharacteristic(*skin) << ", " << pieces.size()
-              << " pieces\n";
+    const long long euler = expectOneClosedSkin(*skin, what);
+    std::cout << what << ": skin mesh Euler characteristic " << euler << " (LevelSetMeasure "
+              << openvdb::tools::levelSetEulerCharacteristic(*skin) << ")\n";
 }
 
 TEST(Skin, OneMainClosedSurfaceInTheRestPose) {

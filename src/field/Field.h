@@ -60,6 +60,15 @@ class OrganField {
     /// flood starts. Set by whoever builds the organ.
     const std::vector<Vec3>& surfacePoints() const { return surfacePoints_; }
     void setSurfacePoints(std::vector<Vec3> points) { surfacePoints_ = std::move(points); }
+    /// Whether the organ is one closed surface (the skin): its level set keeps only the largest
+    /// piece of inside and the pieces holding one of keepInsideMm (world mm: the organs it
+    /// encloses), without cavities (sampleNarrowBand, keepLargestPiece).
+    bool onePiece() const { return onePiece_; }
+    const std::vector<Vec3>& onePieceKeepPoints() const { return keepInside_; }
+    void setOnePiece(std::vector<Vec3> keepInsideMm) {
+        onePiece_ = true;
+        keepInside_ = std::move(keepInsideMm);
+    }
 
     /// Minimum (or smooth minimum) over the primitives whose bounds contain p; kFarOutside when
     /// none does. A uniform grid of cells over the bounds lists the primitives each cell
@@ -88,6 +97,8 @@ class OrganField {
     std::string name_;
     std::vector<FieldPrimitivePtr> primitives_;
     std::vector<Vec3> surfacePoints_;
+    bool onePiece_ = false;
+    std::vector<Vec3> keepInside_;
     Aabb bounds_;
     double blendRadiusMm_ = 0.0;
     std::vector<uint32_t> groups_;

@@ -263,6 +263,10 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
                                  std::move(regions), internal, std::move(boneDigits),
                                  skin.minThicknessMm, kMaxReachMm, marginMm)});
     field.setSurfacePoints(std::move(seeds));
+    // One closed skin per hand: specks the blend makes beside it, and cavities where no region
+    // reaches between organs inside it, are dropped from the level set; a piece wrapping an organ
+    // the regions miss (a forearm muscle's belly) stays.
+    field.setOnePiece(internal->surfacePoints());
     stats.placeSeconds = std::chrono::duration<double>(t1 - t0).count();
     stats.fitSeconds = std::chrono::duration<double>(t2 - t1).count();
     if (statsOut) *statsOut = stats;

@@ -4,6 +4,8 @@
 
 #include <openvdb/tools/Diagnostics.h>
 #include <openvdb/tools/LevelSetTracker.h>
+#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <tbb/parallel_for.h>
@@ -17,13 +19,37 @@ using openvdb::Coord;
 
 namespace {
 
-// Renormalised values may leave the band: those voxels become inactive +-background.
-void trimBand(openvdb::FloatGrid& grid) {
+// Renormalised values may leave the band: those voxels become inactive +-background; so do
+// voxels farther than the half width (in voxels, along the axes and diagonals) from every sign
+// change: the function is small there (the skin's blend between organs can be) but no surface
+// is near, and the renormalisation's few steps would take long to say so.
+void trimBand(openvdb::FloatGrid& grid, int halfWidthVoxels) {
     const float background = grid.background();
+    openvdb::MaskGrid nearSurface;
+    {
+        auto acc = grid.getConstAccessor();
+        auto mask = nearSurface.getAccessor();
+        for (auto it = grid.cbeginValueOn(); it; ++it) {
+            const bool inside = *it < 0;
+            const Coord c = it.getCoord();
+            for (int axis = 0; axis < 3; ++axis) {
+                Coord n = c;
+                n[axis] += 1;
+                if ((acc.getValue(n) < 0) != inside) {
+                    mask.setValueOn(c);
+                    mask.setValueOn(n);
+                }
+            }
+        }
+    }
+    openvdb::tools::dilateActiveValues(nearSurface.tree(), halfWidthVoxels,
+                                       openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                       openvdb::tools::IGNORE_TILES);
+    auto nearAcc = nearSurface.getConstAccessor();
     for (auto leaf = grid.tree().beginLeaf(); leaf; ++leaf) {
         for (auto it = leaf->beginValueOn(); it; ++it) {
             const float v = it.getValue();
-            if (!(std::abs(v) < background)) {
+            if (!(std::abs(v) < background) || !nearAcc.isValueOn(it.getCoord())) {
                 it.setValue(v < 0 ? -background : background);
                 it.setValueOff();
             }
@@ -32,7 +58,114 @@ void trimBand(openvdb::FloatGrid& grid) {
     openvdb::tools::pruneLevelSet(grid.tree());
 }
 
+struct SteepCrossing {
+    Coord a, b;
+    float va, vb;
+};
+
+// Sign changes between a voxel evaluated outside the band and an evaluated neighbour along a cube
+// edge or diagonal (outside the band or in it), with the function's values, in a fixed order (the
+// leaves' and voxels').
+// Where the function is a distance there are none: its values change by at most the edge length.
+std::vector<SteepCrossing> steepCrossings(const openvdb::FloatGrid& evaluated, float background) {
+    std::vector<const openvdb::FloatTree::LeafNodeType*> leaves;
+    for (auto leaf = evaluated.tree().cbeginLeaf(); leaf; ++leaf)
+        leaves.push_back(leaf.getLeaf());
+    std::vector<std::vector<SteepCrossing>> perLeaf(leaves.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size()),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          auto acc = evaluated.getConstAccessor();
+                          for (size_t l = r.begin(); l != r.end(); ++l)
+                              for (auto it = leaves[l]->cbeginValueOn(); it; ++it) {
+                                  if (std::abs(*it) < background) continue;
+                                  const Coord c = it.getCoord();
+                                  const bool inside = *it < 0;
+                                  for (int dx = -1; dx <= 1; ++dx)
+                                      for (int dy = -1; dy <= 1; ++dy)
+                                          for (int dz = -1; dz <= 1; ++dz) {
+                                              const Coord n = c.offsetBy(dx, dy, dz);
+                                              float w;
+                                              if (!acc.probeValue(n, w) || (w < 0) == inside)
+                                                  continue;
+                                              // Pairs outside the band once (n after c).
+                                              if (std::abs(w) < background || n > c)
+                                                  perLeaf[l].push_back({c, n, *it, w});
+                                          }
+                              }
+                      });
+    std::vector<SteepCrossing> all;
+    for (const auto& v : perLeaf)
+        all.insert(all.end(), v.begin(), v.end());
+    return all;
+}
+
 } // namespace
+
+void keepLargestPiece(openvdb::FloatGrid& grid, const std::vector<Coord>& keepInsideIndex) {
+    using openvdb::BoolGrid;
+    const float background = grid.background();
+    std::vector<Coord> flipped;
+    // Moves every voxel and tile of mask to the side `sign` (+1 outside, -1 inside). Band voxels
+    // keep their magnitude and stay active, so that a sign change next to them stays next to an
+    // active voxel (marching tetrahedra needs that); the renormalisation then fixes the values.
+    auto assign = [&](const BoolGrid& mask, float sign) {
+        auto acc = grid.getAccessor();
+        for (auto it = mask.cbeginValueOn(); it; ++it) {
+            if (!it.isVoxelValue()) {
+                grid.tree().fill(it.getBoundingBox(), sign * background, /*active=*/false);
+                continue;
+            }
+            const Coord c = it.getCoord();
+            if (acc.isValueOn(c)) {
+                // Inside is < 0: a voxel at 0 moved inside must not stay at -0.
+                const float magnitude = std::abs(acc.getValue(c));
+                acc.setValue(c, sign > 0 ? magnitude : -std::max(magnitude, 1e-4f * background));
+            } else {
+                acc.setValueOff(c, sign * background);
+                flipped.push_back(c);
+            }
+        }
+    };
+    // An inactive voxel moved to the other side may now face an inactive neighbour across a sign
+    // change (along an edge or a diagonal): both join the band, just inside it.
+    auto activateSignChanges = [&]() {
+        auto acc = grid.getAccessor();
+        const float edge = 0.999f * background;
+        for (const Coord& c : flipped)
+            for (int dx = -1; dx <= 1; ++dx)
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dz = -1; dz <= 1; ++dz) {
+                        const Coord n = c.offsetBy(dx, dy, dz);
+                        const float vc = acc.getValue(c), vn = acc.getValue(n);
+                        if ((vc < 0) == (vn < 0)) continue;
+                        if (!acc.isValueOn(c)) acc.setValueOn(c, std::copysign(edge, vc));
+                        if (!acc.isValueOn(n)) acc.setValueOn(n, std::copysign(edge, vn));
+                    }
+    };
+    // The inside's connected pieces (face neighbours; inside tiles count): all but the largest go.
+    std::vector<BoolGrid::Ptr> pieces;
+    openvdb::tools::extractActiveVoxelSegmentMasks(*openvdb::tools::sdfInteriorMask(grid), pieces);
+    if (pieces.empty()) return;
+    for (size_t i = 1; i < pieces.size(); ++i) {
+        const auto& tree = pieces[i]->tree();
+        if (std::none_of(keepInsideIndex.begin(), keepInsideIndex.end(),
+                         [&](const Coord& c) { return tree.isValueOn(c); }))
+            assign(*pieces[i], 1.0f);
+    }
+    // The outside within the largest piece's box grown by two voxels: its pieces other than the
+    // one around the box's corner are cavities, filled.
+    openvdb::CoordBBox box = pieces[0]->evalActiveVoxelBoundingBox();
+    box.expand(2);
+    BoolGrid outside(false);
+    outside.tree().fill(box, true, /*active=*/true);
+    outside.tree().topologyDifference(pieces[0]->tree());
+    std::vector<BoolGrid::Ptr> outsidePieces;
+    openvdb::tools::extractActiveVoxelSegmentMasks(outside, outsidePieces);
+    for (const BoolGrid::Ptr& piece : outsidePieces)
+        if (!piece->tree().isValueOn(box.min())) assign(*piece, -1.0f);
+    activateSignChanges();
+    openvdb::tools::pruneLevelSet(grid.tree());
+}
 
 openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
                                          const std::vector<Vec3>& seedPointsMm,
@@ -53,12 +186,26 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
     // Voxels already queued or evaluated.
     openvdb::MaskGrid visited;
     auto seen = visited.getAccessor();
+    // Every voxel evaluated, with the function's value. Those outside the band keep their own sign
+    // (not signedFloodFill's guess), and one of them next to a voxel of the other sign holds a
+    // piece of surface where the function is steeper than a distance (the skin's blend has such
+    // places; distance-like functions do not).
+    openvdb::FloatGrid evaluated(0.0f);
+    auto evalAcc = evaluated.getAccessor();
 
     std::vector<Coord> frontier;
     auto enqueue = [&](const Coord& c) {
         if (seen.isValueOn(c)) return;
         seen.setValueOn(c);
         frontier.push_back(c);
+    };
+    auto enqueueNeighbours = [&](const Coord& c) {
+        enqueue(c.offsetBy(1, 0, 0));
+        enqueue(c.offsetBy(-1, 0, 0));
+        enqueue(c.offsetBy(0, 1, 0));
+        enqueue(c.offsetBy(0, -1, 0));
+        enqueue(c.offsetBy(0, 0, 1));
+        enqueue(c.offsetBy(0, 0, -1));
     };
     for (const Vec3& p : seedPointsMm) {
         const Coord c(int(std::lround(p.x() / h)), int(std::lround(p.y() / h)),
@@ -67,6 +214,29 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
             for (int dy = -1; dy <= 1; ++dy)
                 for (int dz = -1; dz <= 1; ++dz) enqueue(c.offsetBy(dx, dy, dz));
     }
+
+    // Voxels kept at steep crossings: the band around them is widened below.
+    openvdb::MaskGrid crossings;
+    // A steep crossing between out-of-band voxels a (value va) and b: both join the band with
+    // their distance to the crossing interpolated along the edge (in mm, signs kept).
+    auto keepCrossing = [&](const Coord& a, float va, const Coord& b, float vb) {
+        const float edge = float(h * (b - a).asVec3d().length());
+        const float ta = edge * std::abs(va) / (std::abs(va) + std::abs(vb));
+        const float da = std::copysign(std::max(ta, 1e-4f * float(h)), va);
+        const float db = std::copysign(std::max(edge - ta, 1e-4f * float(h)), vb);
+        for (const auto& [c, d] : {std::pair<Coord, float>(a, da), std::pair<Coord, float>(b, db)}) {
+            if (acc.isValueOn(c)) {
+                if (std::abs(d) < std::abs(acc.getValue(c))) acc.setValue(c, d);
+                continue;
+            }
+            acc.setValueOn(c, d);
+            crossings.tree().setValueOn(c);
+            // All 26 neighbours: marching tetrahedra reads the cube corners and diagonals.
+            for (int dx = -1; dx <= 1; ++dx)
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dz = -1; dz <= 1; ++dz) enqueue(c.offsetBy(dx, dy, dz));
+        }
+    };
 
     NarrowBandStats stats;
     std::vector<float> values;
@@ -85,19 +255,79 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
         stats.fieldEvaluations += wave.size();
         // Wave order is deterministic (it follows from the seeds), so is the flood.
         for (size_t i = 0; i < wave.size(); ++i) {
-            if (!(std::abs(values[i]) < background)) continue;
-            acc.setValueOn(wave[i], values[i]);
             const Coord& c = wave[i];
-            enqueue(c.offsetBy(1, 0, 0));
-            enqueue(c.offsetBy(-1, 0, 0));
-            enqueue(c.offsetBy(0, 1, 0));
-            enqueue(c.offsetBy(0, -1, 0));
-            enqueue(c.offsetBy(0, 0, 1));
-            enqueue(c.offsetBy(0, 0, -1));
+            const float v = values[i];
+            if (!std::isfinite(v)) continue;
+            evalAcc.setValueOn(c, v);
+            if (std::abs(v) < background) {
+                acc.setValueOn(c, v);
+                enqueueNeighbours(c);
+            }
         }
+        if (!frontier.empty()) continue;
+        for (const SteepCrossing& x : steepCrossings(evaluated, background))
+            keepCrossing(x.a, x.va, x.b, x.vb);
+        // Marching tetrahedra reads every corner of every cube with an active corner, so every
+        // voxel next to the band, diagonals included, needs the function's own sign: evaluate the
+        // ones the face-neighbour flood missed (and flood on from any that lie in the band).
+        openvdb::MaskGrid corners;
+        corners.topologyUnion(*grid);
+        openvdb::tools::dilateActiveValues(corners.tree(), 1,
+                                           openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                           openvdb::tools::IGNORE_TILES);
+        corners.topologyDifference(visited);
+        for (auto it = corners.cbeginValueOn(); it; ++it)
+            enqueue(it.getCoord());
     }
-    // Inside regions beyond the band become -background (tiles where whole nodes are inside).
+    // Where the function is steep, the voxels a few steps from a kept crossing read beyond the
+    // band although they are within it: they join it at the band's edge, so that the
+    // renormalisation gives them (and the crossing voxels next to them) distances.
+    openvdb::tools::dilateActiveValues(crossings.tree(),
+                                       std::max(1, int(std::ceil(options.halfWidthVoxels)) - 1),
+                                       openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                       openvdb::tools::IGNORE_TILES);
+    for (auto it = crossings.cbeginValueOn(); it; ++it) {
+        float v;
+        if (!acc.isValueOn(it.getCoord()) && evalAcc.probeValue(it.getCoord(), v))
+            acc.setValueOn(it.getCoord(), std::copysign(0.999f * background, v));
+    }
+    // Inside regions beyond the band become -background (tiles where whole nodes are inside);
+    // then every voxel the flood evaluated outside the band gets its own sign back.
     openvdb::tools::signedFloodFill(grid->tree());
+    for (auto it = evaluated.cbeginValueOn(); it; ++it)
+        if (!acc.isValueOn(it.getCoord()))
+            acc.setValueOff(it.getCoord(), *it < 0 ? -background : background);
+    // signedFloodFill gives a tile the sign at the end of its neighbour node, which is wrong
+    // where that end is a dent of the band: the skin once had a 4096-voxel column of "inside"
+    // above the hand. No surface crosses a tile, so the function's sign at its centre is its sign.
+    // Checked: every inside tile, and the leaf-sized outside tiles within the band's box (the
+    // larger ones far outside are many and right).
+    const openvdb::CoordBBox bandBox = grid->evalActiveVoxelBoundingBox();
+    std::vector<openvdb::CoordBBox> tiles;
+    for (auto it = grid->tree().cbeginValueOff(); it; ++it)
+        if (!it.isVoxelValue() &&
+            (*it < 0 || (it.getLevel() == 1 && bandBox.hasOverlap(it.getBoundingBox()))))
+            tiles.push_back(it.getBoundingBox());
+    std::vector<char> tileInside(tiles.size());
+    tbb::parallel_for(size_t(0), tiles.size(), [&](size_t i) {
+        const openvdb::Vec3d c = tiles[i].getCenter();
+        tileInside[i] = field.value(Vec3(c.x(), c.y(), c.z()) * h) < 0;
+    });
+    stats.fieldEvaluations += tiles.size();
+    size_t tile = 0;
+    for (auto it = grid->tree().beginValueOff(); it; ++it)
+        if (!it.isVoxelValue() &&
+            (*it < 0 || (it.getLevel() == 1 && bandBox.hasOverlap(it.getBoundingBox()))))
+            it.setValue(tileInside[tile++] ? -background : background);
+
+    // Before renormalising, so that the band next to a dropped piece is renormalised away.
+    if (field.onePiece()) {
+        std::vector<Coord> keep;
+        for (const Vec3& p : field.onePieceKeepPoints())
+            keep.emplace_back(int(std::lround(p.x() / h)), int(std::lround(p.y() / h)),
+                              int(std::lround(p.z() / h)));
+        keepLargestPiece(*grid, keep);
+    }
 
     if (options.renormalize && grid->activeVoxelCount() > 0) {
         // The HRBF quotient f/|grad f| is a distance only to first order: re-initialise it.
@@ -110,7 +340,7 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
         tracker.setTemporalScheme(openvdb::math::TVD_RK1);
         tracker.setNormCount(int(std::ceil(2 * options.halfWidthVoxels)) + 2);
         tracker.normalize();
-        trimBand(*grid);
+        trimBand(*grid, int(std::ceil(options.halfWidthVoxels)));
     }
     stats.activeVoxels = size_t(grid->activeVoxelCount());
     if (statsOut) *statsOut = stats;

@@ -30,13 +30,24 @@ struct NarrowBandStats {
 /// surface must hold at least one seed point (world mm, on or within a voxel of the surface).
 /// Passes checkLevelSet's checks 1-8; the Eikonal check (9) can flag a few voxels per thousand
 /// where two surfaces come closer than about a voxel (bones at joints, see docs/performance.md).
-/// Multithreaded with TBB; the result does not depend on
-/// the thread count.
+/// Every voxel next to the band (diagonals included) holds the function's own sign, and where
+/// the function is too steep for a voxel to fall inside the band (two neighbours with opposite
+/// signs, both beyond it) both join the band: the sign changes only next to active voxels, so
+/// marching tetrahedra gives a closed mesh. field.onePiece(): keepLargestPiece afterwards.
+/// Multithreaded with TBB; the result does not depend on the thread count.
 openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
                                          const std::vector<Vec3>& seedPointsMm,
                                          const std::string& gridName,
                                          const NarrowBandOptions& options,
                                          NarrowBandStats* statsOut = nullptr);
+
+/// @brief Keeps only the largest connected piece of a level set's inside (face neighbours, by
+/// voxel count, openvdb::tools::extractActiveVoxelSegmentMasks) and fills its cavities (pieces of
+/// outside it encloses): dropped voxels become inactive +-background, so the band next to them no
+/// longer holds a sign change (renormalise afterwards to give it true distances).
+/// keepInsideIndex: voxels (index space) whose pieces of inside stay too.
+void keepLargestPiece(openvdb::FloatGrid& grid,
+                      const std::vector<openvdb::Coord>& keepInsideIndex = {});
 
 /// @brief checkLevelSet's verdict (checks 1..checks), empty when the grid is a valid level set.
 std::string levelSetProblems(const openvdb::FloatGrid& grid, int checks = 9);
