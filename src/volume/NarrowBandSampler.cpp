@@ -25,22 +25,34 @@ namespace {
 // is near, and the renormalisation's few steps would take long to say so.
 void trimBand(openvdb::FloatGrid& grid, int halfWidthVoxels) {
     const float background = grid.background();
+    // Voxels at a sign change (both ends of each face-neighbour pair), found in parallel per leaf.
+    std::vector<const openvdb::FloatTree::LeafNodeType*> leaves;
+    for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf)
+        leaves.push_back(leaf.getLeaf());
+    std::vector<std::vector<Coord>> perLeaf(leaves.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size()),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          auto acc = grid.getConstAccessor();
+                          for (size_t l = r.begin(); l != r.end(); ++l)
+                              for (auto it = leaves[l]->cbeginValueOn(); it; ++it) {
+                                  const bool inside = *it < 0;
+                                  const Coord c = it.getCoord();
+                                  for (int axis = 0; axis < 3; ++axis) {
+                                      Coord n = c;
+                                      n[axis] += 1;
+                                      if ((acc.getValue(n) < 0) != inside) {
+                                          perLeaf[l].push_back(c);
+                                          perLeaf[l].push_back(n);
+                                      }
+                                  }
+                              }
+                      });
     openvdb::MaskGrid nearSurface;
     {
-        auto acc = grid.getConstAccessor();
         auto mask = nearSurface.getAccessor();
-        for (auto it = grid.cbeginValueOn(); it; ++it) {
-            const bool inside = *it < 0;
-            const Coord c = it.getCoord();
-            for (int axis = 0; axis < 3; ++axis) {
-                Coord n = c;
-                n[axis] += 1;
-                if ((acc.getValue(n) < 0) != inside) {
-                    mask.setValueOn(c);
-                    mask.setValueOn(n);
-                }
-            }
-        }
+        for (const auto& coords : perLeaf)
+            for (const Coord& c : coords)
+                mask.setValueOn(c);
     }
     openvdb::tools::dilateActiveValues(nearSurface.tree(), halfWidthVoxels,
                                        openvdb::tools::NN_FACE_EDGE_VERTEX,
@@ -67,34 +79,33 @@ struct SteepCrossing {
 // edge or diagonal (outside the band or in it), with the function's values, in a fixed order (the
 // leaves' and voxels').
 // Where the function is a distance there are none: its values change by at most the edge length.
-std::vector<SteepCrossing> steepCrossings(const openvdb::FloatGrid& evaluated, float background) {
-    std::vector<const openvdb::FloatTree::LeafNodeType*> leaves;
-    for (auto leaf = evaluated.tree().cbeginLeaf(); leaf; ++leaf)
-        leaves.push_back(leaf.getLeaf());
-    std::vector<std::vector<SteepCrossing>> perLeaf(leaves.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size()),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                          auto acc = evaluated.getConstAccessor();
-                          for (size_t l = r.begin(); l != r.end(); ++l)
-                              for (auto it = leaves[l]->cbeginValueOn(); it; ++it) {
-                                  if (std::abs(*it) < background) continue;
-                                  const Coord c = it.getCoord();
-                                  const bool inside = *it < 0;
-                                  for (int dx = -1; dx <= 1; ++dx)
-                                      for (int dy = -1; dy <= 1; ++dy)
-                                          for (int dz = -1; dz <= 1; ++dz) {
-                                              const Coord n = c.offsetBy(dx, dy, dz);
-                                              float w;
-                                              if (!acc.probeValue(n, w) || (w < 0) == inside)
-                                                  continue;
-                                              // Pairs outside the band once (n after c).
-                                              if (std::abs(w) < background || n > c)
-                                                  perLeaf[l].push_back({c, n, *it, w});
-                                          }
-                              }
-                      });
+// Only pairs with a voxel of `fresh` (evaluated since the last call, outside the band) are new.
+std::vector<SteepCrossing> steepCrossings(const openvdb::FloatGrid& evaluated, float background,
+                                          const std::vector<Coord>& fresh,
+                                          const openvdb::MaskGrid& freshMask) {
+    const size_t blocks = (fresh.size() + 255) / 256;
+    std::vector<std::vector<SteepCrossing>> perBlock(blocks);
+    tbb::parallel_for(size_t(0), blocks, [&](size_t b) {
+        auto acc = evaluated.getConstAccessor();
+        auto freshAcc = freshMask.getConstAccessor();
+        for (size_t i = b * 256; i < std::min(fresh.size(), (b + 1) * 256); ++i) {
+            const Coord c = fresh[i];
+            const float v = acc.getValue(c);
+            const bool inside = v < 0;
+            for (int dx = -1; dx <= 1; ++dx)
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dz = -1; dz <= 1; ++dz) {
+                        const Coord n = c.offsetBy(dx, dy, dz);
+                        float w;
+                        if (!acc.probeValue(n, w) || (w < 0) == inside) continue;
+                        // A pair of two fresh voxels outside the band once (n after c).
+                        if (std::abs(w) < background || !freshAcc.isValueOn(n) || n > c)
+                            perBlock[b].push_back({c, n, v, w});
+                    }
+        }
+    });
     std::vector<SteepCrossing> all;
-    for (const auto& v : perLeaf)
+    for (const auto& v : perBlock)
         all.insert(all.end(), v.begin(), v.end());
     return all;
 }
@@ -240,6 +251,7 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
 
     NarrowBandStats stats;
     std::vector<float> values;
+    std::vector<Coord> freshOutOfBand; // evaluated outside the band since the last crossing scan
     while (!frontier.empty()) {
         ++stats.waves;
         std::vector<Coord> wave;
@@ -262,11 +274,21 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
             if (std::abs(v) < background) {
                 acc.setValueOn(c, v);
                 enqueueNeighbours(c);
+            } else {
+                freshOutOfBand.push_back(c);
             }
         }
         if (!frontier.empty()) continue;
-        for (const SteepCrossing& x : steepCrossings(evaluated, background))
-            keepCrossing(x.a, x.va, x.b, x.vb);
+        {
+            openvdb::MaskGrid freshMask;
+            auto freshAcc = freshMask.getAccessor();
+            for (const Coord& c : freshOutOfBand)
+                freshAcc.setValueOn(c);
+            for (const SteepCrossing& x :
+                 steepCrossings(evaluated, background, freshOutOfBand, freshMask))
+                keepCrossing(x.a, x.va, x.b, x.vb);
+            freshOutOfBand.clear();
+        }
         // Marching tetrahedra reads every corner of every cube with an active corner, so every
         // voxel next to the band, diagonals included, needs the function's own sign: evaluate the
         // ones the face-neighbour flood missed (and flood on from any that lie in the band).
