@@ -53,6 +53,10 @@ endif()
 # The library: one folder per module under src/, globbed so that a new concept is a new file pair.
 file(GLOB_RECURSE HANDVDB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 add_library(handvdb_lib STATIC ${HANDVDB_SOURCES})
+# It instantiates OpenVDB's segmentation itself (clang cannot link Debian's GCC instantiation):
+# no other file of a batch may include LevelSetUtil.h before it (see the file).
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/volume/LevelSetPieces.cpp
+                            PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_include_directories(handvdb_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(handvdb_lib PUBLIC OpenVDB::openvdb TBB::tbb Eigen3::Eigen embree
                       nlohmann_json::nlohmann_json PNG::PNG)

@@ -6,12 +6,12 @@
 #include "polygonize/MarchingTetrahedra.h"
 #include "skeleton/DefaultHand.h"
 #include "skeleton/Rig.h"
+#include "volume/LevelSetPieces.h"
 #include "volume/NarrowBandSampler.h"
 
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/LevelSetSphere.h>
-#include <openvdb/tools/LevelSetUtil.h>
 #include <tbb/global_control.h>
 
 #include <cmath>
@@ -118,8 +118,9 @@ TEST(NarrowBand, InsideIsOnlyWhereTheFunctionIsNegative) {
     NarrowBandOptions opt;
     opt.voxelSizeMm = h;
     auto grid = sampleNarrowBand(field, {c + Vec3(0, 0, r)}, "bone", opt);
-    const openvdb::CoordBBox inside =
-        openvdb::tools::sdfInteriorMask(*grid)->evalActiveVoxelBoundingBox();
+    const auto pieces = insidePieces(*grid);
+    ASSERT_EQ(pieces.size(), 1u);
+    const openvdb::CoordBBox inside = pieces[0]->evalActiveVoxelBoundingBox();
     for (int a = 0; a < 3; ++a) {
         EXPECT_GE(inside.min()[a] * h, c[a] - r - h) << a;
         EXPECT_LE(inside.max()[a] * h, c[a] + r + h) << a;

@@ -12,6 +12,7 @@
 #include "polygonize/MarchingTetrahedra.h"
 #include "skin/SkinPoints.h"
 #include "skin/SkinRegions.h"
+#include "volume/LevelSetPieces.h"
 #include "volume/NarrowBandSampler.h"
 
 #include <gtest/gtest.h>
@@ -19,7 +20,6 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 
-#include <openvdb/tools/LevelSetUtil.h>
 
 #include <iostream>
 #include <set>
@@ -99,8 +99,7 @@ double skinTestVoxel(double voxelMm) {
 // included), and marching tetrahedra gives a closed, manifold mesh of one component. Returns the
 // mesh's Euler characteristic.
 long long expectOneClosedSkin(const openvdb::FloatGrid& skin, const std::string& what) {
-    std::vector<openvdb::BoolGrid::Ptr> pieces;
-    openvdb::tools::extractActiveVoxelSegmentMasks(*openvdb::tools::sdfInteriorMask(skin), pieces);
+    const std::vector<openvdb::BoolGrid::Ptr> pieces = insidePieces(skin);
     EXPECT_EQ(pieces.size(), 1u) << what;
     // Inside only near the hand: no stray inside tiles far from it.
     if (!pieces.empty()) {
@@ -115,9 +114,9 @@ long long expectOneClosedSkin(const openvdb::FloatGrid& skin, const std::string&
 }
 
 // maxOutsideFraction: of the organ voxels; 0 on the built-in hand. MyoHand has 5 muscle voxels
-// near the elbow where the skin function itself reads 0.06-0.28 mm outside a muscle the grid puts
-// 0.1-0.3 mm inside it (the skin's copy of the internal structure reads that muscle ~0.4 mm
-// farther out there; seen, not yet explained: docs/skin.md).
+// near the elbow outside the skin: the skin's copy of the internal structure (wider primitive
+// bounds) has that muscle elsewhere, because a bone primitive's far value depends on its margin
+// and the curves are pushed out of the bones (docs/skin.md, known limits).
 void expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what,
                     double maxOutsideFraction = 0.0) {
     FrameOptions options;

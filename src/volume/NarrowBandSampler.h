@@ -41,14 +41,6 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
                                          const NarrowBandOptions& options,
                                          NarrowBandStats* statsOut = nullptr);
 
-/// @brief Keeps only the largest connected piece of a level set's inside (face neighbours, by
-/// voxel count, openvdb::tools::extractActiveVoxelSegmentMasks) and fills its cavities (pieces of
-/// outside it encloses): dropped voxels become inactive +-background, so the band next to them no
-/// longer holds a sign change (renormalise afterwards to give it true distances).
-/// keepInsideIndex: voxels (index space) whose pieces of inside stay too.
-void keepLargestPiece(openvdb::FloatGrid& grid,
-                      const std::vector<openvdb::Coord>& keepInsideIndex = {});
-
 /// @brief checkLevelSet's verdict (checks 1..checks), empty when the grid is a valid level set.
 std::string levelSetProblems(const openvdb::FloatGrid& grid, int checks = 9);
 
