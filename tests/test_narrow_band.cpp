@@ -54,6 +54,16 @@ std::vector<Vec3> spherePoints(const Vec3& c, double r, int n) {
     return pts;
 }
 
+// The grid's marching-tetrahedra mesh, checked to be one closed surface of genus 0.
+TriangleMesh closedSphereLikeMesh(const openvdb::FloatGrid& grid) {
+    TriangleMesh mesh = marchingTetrahedra(grid);
+    const MeshTopology topology = meshTopology(mesh);
+    EXPECT_EQ(topology.boundaryEdges, 0u);
+    EXPECT_EQ(topology.components, 1u);
+    EXPECT_EQ(topology.eulerCharacteristic, 2);
+    return mesh;
+}
+
 } // namespace
 
 TEST(NarrowBand, AnalyticSphereIsAValidLevelSet) {
@@ -100,11 +110,7 @@ TEST(NarrowBand, SteepFunctionGivesAClosedSurface) {
     opt.voxelSizeMm = h;
     auto grid = sampleNarrowBand(field, {c + Vec3(r, 0, 0)}, "bone", opt);
     EXPECT_EQ(levelSetProblems(*grid, 8), "");
-    const TriangleMesh mesh = marchingTetrahedra(*grid);
-    const MeshTopology topology = meshTopology(mesh);
-    EXPECT_EQ(topology.boundaryEdges, 0u);
-    EXPECT_EQ(topology.components, 1u);
-    EXPECT_EQ(topology.eulerCharacteristic, 2);
+    const TriangleMesh mesh = closedSphereLikeMesh(*grid);
     EXPECT_NEAR(meshArea(mesh), 4 * M_PI * r * r, 0.03 * 4 * M_PI * r * r);
 }
 
@@ -146,11 +152,7 @@ TEST(NarrowBand, KeepLargestPieceDropsSpecksAndFillsCavities) {
     ASSERT_EQ(meshTopology(marchingTetrahedra(*grid)).components, 4u);
     keepLargestPiece(*grid);
     EXPECT_EQ(levelSetProblems(*grid, 8), "");
-    const TriangleMesh mesh = marchingTetrahedra(*grid);
-    const MeshTopology topology = meshTopology(mesh);
-    EXPECT_EQ(topology.boundaryEdges, 0u);
-    EXPECT_EQ(topology.components, 1u);
-    EXPECT_EQ(topology.eulerCharacteristic, 2);
+    const TriangleMesh mesh = closedSphereLikeMesh(*grid);
     const double ball = 4.0 / 3 * M_PI * 20 * 20 * 20;
     EXPECT_NEAR(meshVolume(mesh), ball, 0.005 * ball);
 }

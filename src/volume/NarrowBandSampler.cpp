@@ -152,9 +152,12 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
         enqueue(c.offsetBy(0, 0, 1));
         enqueue(c.offsetBy(0, 0, -1));
     };
+    auto voxelOf = [h](const Vec3& p) {
+        return Coord(int(std::lround(p.x() / h)), int(std::lround(p.y() / h)),
+                     int(std::lround(p.z() / h)));
+    };
     for (const Vec3& p : seedPointsMm) {
-        const Coord c(int(std::lround(p.x() / h)), int(std::lround(p.y() / h)),
-                      int(std::lround(p.z() / h)));
+        const Coord c = voxelOf(p);
         for (int dx = -1; dx <= 1; ++dx)
             for (int dy = -1; dy <= 1; ++dy)
                 for (int dz = -1; dz <= 1; ++dz) enqueue(c.offsetBy(dx, dy, dz));
@@ -259,11 +262,13 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
     // Checked: every inside tile, and the leaf-sized outside tiles within the band's box (the
     // larger ones far outside are many and right).
     const openvdb::CoordBBox bandBox = grid->evalActiveVoxelBoundingBox();
+    auto checkedTile = [&](const auto& it) {
+        return !it.isVoxelValue() &&
+               (*it < 0 || (it.getLevel() == 1 && bandBox.hasOverlap(it.getBoundingBox())));
+    };
     std::vector<openvdb::CoordBBox> tiles;
     for (auto it = grid->tree().cbeginValueOff(); it; ++it)
-        if (!it.isVoxelValue() &&
-            (*it < 0 || (it.getLevel() == 1 && bandBox.hasOverlap(it.getBoundingBox()))))
-            tiles.push_back(it.getBoundingBox());
+        if (checkedTile(it)) tiles.push_back(it.getBoundingBox());
     std::vector<char> tileInside(tiles.size());
     tbb::parallel_for(size_t(0), tiles.size(), [&](size_t i) {
         const openvdb::Vec3d c = tiles[i].getCenter();
@@ -272,16 +277,13 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
     stats.fieldEvaluations += tiles.size();
     size_t tile = 0;
     for (auto it = grid->tree().beginValueOff(); it; ++it)
-        if (!it.isVoxelValue() &&
-            (*it < 0 || (it.getLevel() == 1 && bandBox.hasOverlap(it.getBoundingBox()))))
-            it.setValue(tileInside[tile++] ? -background : background);
+        if (checkedTile(it)) it.setValue(tileInside[tile++] ? -background : background);
 
     // Before renormalising, so that the band next to a dropped piece is renormalised away.
     if (field.onePiece()) {
         std::vector<Coord> keep;
         for (const Vec3& p : field.onePieceKeepPoints())
-            keep.emplace_back(int(std::lround(p.x() / h)), int(std::lround(p.y() / h)),
-                              int(std::lround(p.z() / h)));
+            keep.push_back(voxelOf(p));
         keepLargestPiece(*grid, keep);
     }
 
