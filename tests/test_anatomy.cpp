@@ -384,12 +384,35 @@ void expectTendonsClearOfBones(const Rig& rig, const Pose& pose, const std::stri
     }
 }
 
+// An organ's surface must not depend on how far its primitives' boxes reach (the sampling
+// margin): the skin's copy of the internal structure uses wider boxes than the sampled organs.
+void expectSurfacesIndependentOfMargin(const Rig& rig, const Pose& pose, const std::string& what) {
+    const std::vector<Rigid> world = worldFromBone(rig, pose);
+    const auto narrow = internalOrganFields(rig, world, 4.0);
+    const auto wide = internalOrganFields(rig, world, 23.0);
+    ASSERT_EQ(narrow.size(), wide.size()) << what;
+    for (size_t o = 0; o < narrow.size(); ++o) {
+        const std::vector<Vec3>& points = narrow[o].second.surfacePoints();
+        ASSERT_FALSE(points.empty()) << what << " " << narrow[o].first;
+        double worst = 0;
+        for (const Vec3& p : points)
+            worst = std::max(worst, std::abs(narrow[o].second.value(p) - wide[o].second.value(p)));
+        EXPECT_LT(worst, 1e-6) << what << " " << narrow[o].first << ": mm";
+    }
+}
+
 } // namespace
 
 TEST(DefaultAnatomy, TendonsStayOutOfTheBonesAtRestAndInAFist) {
     const Rig& rig = builtinPrepared().rig;
     expectTendonsClearOfBones(rig, restPose(rig), "rest");
     expectTendonsClearOfBones(rig, fistPose(rig), "fist");
+}
+
+TEST(DefaultAnatomy, OrganSurfacesDoNotDependOnTheSamplingMargin) {
+    const Rig& rig = builtinPrepared().rig;
+    expectSurfacesIndependentOfMargin(rig, restPose(rig), "rest");
+    expectSurfacesIndependentOfMargin(rig, fistPose(rig), "fist");
 }
 
 TEST(DefaultAnatomy, TendonAndMuscleGridsAreValidLevelSets) {
@@ -443,6 +466,8 @@ TEST(MyoHandTendons, ImportsEveryPathAndWrapOntoTheRealBones) {
         EXPECT_NEAR(w.axis.norm(), 1.0, 1e-9);
     expectTendonsClearOfBones(prepared.rig, restPose(prepared.rig), "MyoHand rest");
     expectTendonsClearOfBones(prepared.rig, fistPose(prepared.rig), "MyoHand fist");
+    expectSurfacesIndependentOfMargin(prepared.rig, restPose(prepared.rig), "MyoHand rest");
+    expectSurfacesIndependentOfMargin(prepared.rig, fistPose(prepared.rig), "MyoHand fist");
 }
 
 TEST(AnatomyCli, PrepareWithMyoHandTendonsThenSampleWritesAllThreeGrids) {

@@ -113,12 +113,10 @@ long long expectOneClosedSkin(const openvdb::FloatGrid& skin, const std::string&
     return topology.eulerCharacteristic;
 }
 
-// maxOutsideFraction: of the organ voxels; 0 on the built-in hand. MyoHand has 5 muscle voxels
-// near the elbow outside the skin: the skin's copy of the internal structure (wider primitive
-// bounds) has that muscle elsewhere, because a bone primitive's far value depends on its margin
-// and the curves are pushed out of the bones (docs/skin.md, known limits).
-void expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what,
-                    double maxOutsideFraction = 0.0) {
+// Not one organ voxel outside the skin. (MyoHand once had 5 muscle voxels near the elbow
+// outside: the skin's copy of the internal structure, with wider primitive boxes, had that muscle
+// elsewhere. DefaultAnatomy.OrganSurfacesDoNotDependOnTheSamplingMargin guards against it.)
+void expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what) {
     FrameOptions options;
     options.voxelSizeMm = 1.0;
     const FrameResult frame = sampleFrame(rig, pose, options);
@@ -126,8 +124,7 @@ void expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what,
     const size_t outside = organVoxelsOutsideSkin(frame, &inside);
     // The function encloses every organ by construction (min with I - 1 mm), and the grid keeps
     // one piece without cavities, so every organ voxel is inside it.
-    EXPECT_LE(double(outside), maxOutsideFraction * double(inside))
-        << what << ": " << outside << " of " << inside;
+    EXPECT_EQ(outside, 0u) << what << ": " << outside << " of " << inside;
     EXPECT_GT(inside, 1000u) << what;
     const auto skin = gridNamed(frame, "skin");
     ASSERT_TRUE(skin) << what;
@@ -214,9 +211,9 @@ TEST(Skin, EnclosesEveryOrganMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
     const Rig& rig = myohandSkinRig(dir);
-    expectEnclosed(rig, restPose(rig), "MyoHand rest", 1e-4);
-    expectEnclosed(rig, animationPose(rig, "fist", -1), "MyoHand fist", 1e-4);
-    expectEnclosed(rig, animationPose(rig, "index-wave", 3), "MyoHand wave", 1e-4);
+    expectEnclosed(rig, restPose(rig), "MyoHand rest");
+    expectEnclosed(rig, animationPose(rig, "fist", -1), "MyoHand fist");
+    expectEnclosed(rig, animationPose(rig, "index-wave", 3), "MyoHand wave");
 }
 
 // The skin passes (nearly) through its moved control points, and those are the requested

@@ -4,20 +4,22 @@ namespace handvdb {
 
 HrbfBonePrimitive::HrbfBonePrimitive(const Hrbf* hrbf, const Aabb& boundsBone,
                                      const Rigid& worldFromBone, double marginMm)
-    : hrbf_(hrbf), marginMm_(marginMm), localBounds_(boundsBone.dilated(marginMm)),
-      worldBounds_(localBounds_.transformed(worldFromBone)), worldFromBone_(worldFromBone),
-      boneFromWorld_(worldFromBone.inverse()) {}
+    : hrbf_(hrbf), hrbfBounds_(boundsBone.dilated(kHrbfTrustMarginMm)),
+      worldBounds_(boundsBone.dilated(marginMm).transformed(worldFromBone)),
+      worldFromBone_(worldFromBone), boneFromWorld_(worldFromBone.inverse()) {}
 
 double HrbfBonePrimitive::valueAndGradient(const Vec3& pWorld, Vec3& gradientOut) const {
     const Vec3 q = boneFromWorld_ * pWorld;
-    if (!localBounds_.contains(q)) {
-        // Outside the box the HRBF may have far-away zero sets of its own: ignore them.
-        const Vec3 nearest = q.cwiseMax(localBounds_.lo).cwiseMin(localBounds_.hi);
+    if (!hrbfBounds_.contains(q)) {
+        // Away from its centres the HRBF may have zero sets of its own (a MyoHand bone's read
+        // -3 mm on another bone's surface, 10 mm from its own): ignore them.
+        const Vec3 nearest = q.cwiseMax(hrbfBounds_.lo).cwiseMin(hrbfBounds_.hi);
         const Vec3 away = q - nearest;
         const double d = away.norm();
         gradientOut = worldFromBone_.linear() * (d > 0 ? Vec3(away / d) : Vec3(Vec3::UnitX()));
-        // The box is the vertex bounds grown by the margin, so the surface is at least that far.
-        return d + marginMm_;
+        // The box is the vertex bounds grown by the trust margin, so the surface is at least
+        // that far.
+        return d + kHrbfTrustMarginMm;
     }
     Vec3 g;
     const double f = hrbf_->valueAndGradient(q, g);

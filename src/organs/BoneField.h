@@ -11,11 +11,14 @@
 namespace handvdb {
 
 /// @brief One bone: value(p) = f(q) / |grad f(q)| with q = boneFromWorld * p, a first-order
-/// signed distance (mm) to the HRBF surface. Bounds: the bone's vertex bounds dilated by
-/// marginMm, in its frame; outside them the value is the distance to that box plus the margin
-/// (a lower bound of the distance to the bone, continuous with the HRBF near the box).
+/// signed distance (mm) to the HRBF surface, within kHrbfTrustMarginMm of the bone's vertex
+/// bounds (in its frame); beyond, the distance to that box plus the trust margin (a lower bound
+/// of the distance to the bone). Bounds: the vertex bounds dilated by marginMm. The value does
+/// not depend on marginMm, which only says how far the primitive reaches.
 class HrbfBonePrimitive : public FieldPrimitive {
   public:
+    /// The HRBF is trusted this far (mm) from the bone's vertex bounds.
+    static constexpr double kHrbfTrustMarginMm = 4.0;
     HrbfBonePrimitive(const Hrbf* hrbf, const Aabb& boundsBone, const Rigid& worldFromBone,
                       double marginMm);
     Aabb bounds() const override { return worldBounds_; }
@@ -27,8 +30,8 @@ class HrbfBonePrimitive : public FieldPrimitive {
 
   private:
     const Hrbf* hrbf_; // owned by the rig, which outlives the field
-    double marginMm_;
-    Aabb localBounds_, worldBounds_;
+    Aabb hrbfBounds_; // bone frame: where the HRBF is evaluated
+    Aabb worldBounds_;
     Rigid worldFromBone_, boneFromWorld_;
 };
 

@@ -13,6 +13,13 @@ namespace {
 // between them, which a plain union leaves as a kink the Eikonal check rejects
 // (docs/anatomy-format.md).
 constexpr double kCurveBlendMm = 1.5;
+
+// Tendons and muscles are pushed out of a bone field with this fixed margin. A bone primitive's
+// value beyond a few mm from its bone depends on its margin (the HRBF quotient inside its box, a
+// lower bound outside it), and the margin only says how far a box reaches for sampling: with the
+// sampling margin, the skin's copy of the internal structure (wider boxes) once had a MyoHand
+// muscle 3.6 mm away from the sampled one.
+constexpr double kBonePushMarginMm = 4.0;
 } // namespace
 
 std::vector<std::pair<std::string, OrganField>>
@@ -22,7 +29,9 @@ internalOrganFields(const Rig& rig, const std::vector<Rigid>& world, double marg
     organs.emplace_back("bone", bones);
     if (!rig.anatomy.empty()) {
         // Tendons and muscles follow their bones and are pushed out of them.
-        const std::vector<PosedCurve> curves = poseAnatomy(rig.anatomy, world, &bones);
+        const OrganField pushBones =
+            marginMm == kBonePushMarginMm ? bones : boneField(rig, world, kBonePushMarginMm);
+        const std::vector<PosedCurve> curves = poseAnatomy(rig.anatomy, world, &pushBones);
         for (CurveKind kind : {CurveKind::Tendon, CurveKind::Muscle}) {
             std::vector<PosedCurve> ofKind;
             for (size_t i = 0; i < curves.size(); ++i)

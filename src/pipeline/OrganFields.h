@@ -17,6 +17,8 @@ namespace handvdb {
 
 /// @brief The internal structure of rig posed by worldFromBone: bone, then tendon and muscle
 /// when the rig has an anatomy (the curves follow their bones and are pushed out of them).
+/// marginMm: how far (mm) each primitive's box reaches beyond its surface, for sampling; the
+/// organs' surfaces do not depend on it.
 std::vector<std::pair<std::string, OrganField>>
 internalOrganFields(const Rig& rig, const std::vector<Rigid>& worldFromBone, double marginMm);
 
