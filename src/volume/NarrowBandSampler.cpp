@@ -19,6 +19,14 @@ using openvdb::Coord;
 
 namespace {
 
+// Calls visit for c and its 26 neighbours (marching tetrahedra reads the cube corners and
+// diagonals, so signs matter there too).
+template <class Visit> void forEachInCube(const Coord& c, Visit visit) {
+    for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dz = -1; dz <= 1; ++dz) visit(c.offsetBy(dx, dy, dz));
+}
+
 // Renormalised values may leave the band: those voxels become inactive +-background; so do
 // voxels farther than the half width (in voxels, along the axes and diagonals) from every sign
 // change: the function is small there (the skin's blend between organs can be) but no surface
@@ -92,22 +100,220 @@ std::vector<SteepCrossing> steepCrossings(const openvdb::FloatGrid& evaluated, f
             const Coord c = fresh[i];
             const float v = acc.getValue(c);
             const bool inside = v < 0;
-            for (int dx = -1; dx <= 1; ++dx)
-                for (int dy = -1; dy <= 1; ++dy)
-                    for (int dz = -1; dz <= 1; ++dz) {
-                        const Coord n = c.offsetBy(dx, dy, dz);
-                        float w;
-                        if (!acc.probeValue(n, w) || (w < 0) == inside) continue;
-                        // A pair of two fresh voxels outside the band once (n after c).
-                        if (std::abs(w) < background || !freshAcc.isValueOn(n) || n > c)
-                            perBlock[b].push_back({c, n, v, w});
-                    }
+            forEachInCube(c, [&](const Coord& n) {
+                float w;
+                if (!acc.probeValue(n, w) || (w < 0) == inside) return;
+                // A pair of two fresh voxels outside the band once (n after c).
+                if (std::abs(w) < background || !freshAcc.isValueOn(n) || n > c)
+                    perBlock[b].push_back({c, n, v, w});
+            });
         }
     });
     std::vector<SteepCrossing> all;
     for (const auto& v : perBlock)
         all.insert(all.end(), v.begin(), v.end());
     return all;
+}
+
+
+// The breadth-first flood of sampleNarrowBand: from the seeds over face neighbours, wave by wave,
+// evaluating each wave in parallel. Voxels within the band join `grid`; every voxel evaluated is
+// kept in `evaluated` with the function's value.
+class BandFlood {
+  public:
+    BandFlood(const OrganField& field, double voxelMm, float background, openvdb::FloatGrid& grid)
+        : field_(field), h_(voxelMm), background_(background), grid_(grid),
+          acc_(grid.getAccessor()), seen_(visited_.getAccessor()), evalAcc_(evaluated_.getAccessor()) {}
+
+    Coord voxelOf(const Vec3& pMm) const {
+        return Coord(int(std::lround(pMm.x() / h_)), int(std::lround(pMm.y() / h_)),
+                     int(std::lround(pMm.z() / h_)));
+    }
+
+    void seed(const std::vector<Vec3>& pointsMm) {
+        for (const Vec3& p : pointsMm)
+            forEachInCube(voxelOf(p), [&](const Coord& c) { enqueue(c); });
+    }
+
+    void run(NarrowBandStats& stats) {
+        while (!frontier_.empty()) {
+            ++stats.waves;
+            stats.fieldEvaluations += evaluateWave();
+            if (!frontier_.empty()) continue;
+            // The face-neighbour flood has stopped: add what it cannot reach, then go on from it.
+            keepSteepCrossings();
+            queueCorners();
+        }
+    }
+
+    // Where the function is steep, the voxels a few steps from a kept crossing read beyond the
+    // band although they are within it: they join it at the band's edge, so that the
+    // renormalisation gives them (and the crossing voxels next to them) distances.
+    void widenAroundCrossings(int voxels) {
+        openvdb::tools::dilateActiveValues(crossings_.tree(), voxels,
+                                           openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                           openvdb::tools::IGNORE_TILES);
+        for (auto it = crossings_.cbeginValueOn(); it; ++it) {
+            float v;
+            if (!acc_.isValueOn(it.getCoord()) && evalAcc_.probeValue(it.getCoord(), v))
+                acc_.setValueOn(it.getCoord(), std::copysign(0.999f * background_, v));
+        }
+    }
+
+    // Inside regions beyond the band become -background (tiles where whole nodes are inside);
+    // then every voxel the flood evaluated outside the band gets its own sign back.
+    void fillSigns() {
+        openvdb::tools::signedFloodFill(grid_.tree());
+        for (auto it = evaluated_.cbeginValueOn(); it; ++it)
+            if (!acc_.isValueOn(it.getCoord()))
+                acc_.setValueOff(it.getCoord(), *it < 0 ? -background_ : background_);
+    }
+
+  private:
+    void enqueue(const Coord& c) {
+        if (seen_.isValueOn(c)) return;
+        seen_.setValueOn(c);
+        frontier_.push_back(c);
+    }
+
+    void enqueueFaceNeighbours(const Coord& c) {
+        for (int axis = 0; axis < 3; ++axis)
+            for (int step : {1, -1}) {
+                Coord n = c;
+                n[axis] += step;
+                enqueue(n);
+            }
+    }
+
+    // Evaluates the frontier in parallel; band voxels join the grid and flood on. Returns the
+    // number of evaluations. Wave order follows from the seeds, so the flood is deterministic.
+    size_t evaluateWave() {
+        std::vector<Coord> wave;
+        wave.swap(frontier_);
+        values_.resize(wave.size());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, wave.size(), 256),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                              for (size_t i = r.begin(); i != r.end(); ++i) {
+                                  const Coord& c = wave[i];
+                                  values_[i] = float(field_.value(Vec3(c.x(), c.y(), c.z()) * h_));
+                              }
+                          });
+        for (size_t i = 0; i < wave.size(); ++i) {
+            const Coord& c = wave[i];
+            const float v = values_[i];
+            if (!std::isfinite(v)) continue;
+            evalAcc_.setValueOn(c, v);
+            if (std::abs(v) < background_) {
+                acc_.setValueOn(c, v);
+                enqueueFaceNeighbours(c);
+            } else {
+                freshOutOfBand_.push_back(c);
+            }
+        }
+        return wave.size();
+    }
+
+    // Sign changes with an end outside the band (the function steeper than a distance) found
+    // among the voxels evaluated since the last call.
+    void keepSteepCrossings() {
+        openvdb::MaskGrid freshMask;
+        auto freshAcc = freshMask.getAccessor();
+        for (const Coord& c : freshOutOfBand_)
+            freshAcc.setValueOn(c);
+        for (const SteepCrossing& x : steepCrossings(evaluated_, background_, freshOutOfBand_, freshMask))
+            keepCrossing(x.a, x.va, x.b, x.vb);
+        freshOutOfBand_.clear();
+    }
+
+    // A steep crossing between out-of-band voxels a (value va) and b: both join the band with
+    // their distance to the crossing interpolated along the edge (in mm, signs kept).
+    void keepCrossing(const Coord& a, float va, const Coord& b, float vb) {
+        const float edge = float(h_ * (b - a).asVec3d().length());
+        const float ta = edge * std::abs(va) / (std::abs(va) + std::abs(vb));
+        const float da = std::copysign(std::max(ta, 1e-4f * float(h_)), va);
+        const float db = std::copysign(std::max(edge - ta, 1e-4f * float(h_)), vb);
+        for (const auto& [c, d] : {std::pair<Coord, float>(a, da), std::pair<Coord, float>(b, db)}) {
+            if (acc_.isValueOn(c)) {
+                if (std::abs(d) < std::abs(acc_.getValue(c))) acc_.setValue(c, d);
+                continue;
+            }
+            acc_.setValueOn(c, d);
+            crossings_.tree().setValueOn(c);
+            forEachInCube(c, [&](const Coord& n) { enqueue(n); });
+        }
+    }
+
+    // Marching tetrahedra reads every corner of every cube with an active corner, so every voxel
+    // next to the band, diagonals included, needs the function's own sign: queue the ones the
+    // face-neighbour flood missed (the flood goes on from any that lie in the band).
+    void queueCorners() {
+        openvdb::MaskGrid corners;
+        corners.topologyUnion(grid_);
+        openvdb::tools::dilateActiveValues(corners.tree(), 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                           openvdb::tools::IGNORE_TILES);
+        corners.topologyDifference(visited_);
+        for (auto it = corners.cbeginValueOn(); it; ++it)
+            enqueue(it.getCoord());
+    }
+
+    const OrganField& field_;
+    const double h_;
+    const float background_;
+    openvdb::FloatGrid& grid_;
+    openvdb::FloatGrid::Accessor acc_;
+    openvdb::MaskGrid visited_; // voxels already queued or evaluated
+    openvdb::MaskGrid::Accessor seen_;
+    // Every voxel evaluated, with the function's value. Those outside the band keep their own sign
+    // (not signedFloodFill's guess), and one of them next to a voxel of the other sign holds a
+    // piece of surface where the function is steeper than a distance (the skin's blend has such
+    // places; distance-like functions do not).
+    openvdb::FloatGrid evaluated_{0.0f};
+    openvdb::FloatGrid::Accessor evalAcc_;
+    openvdb::MaskGrid crossings_; // voxels kept at steep crossings
+    std::vector<Coord> frontier_;
+    std::vector<Coord> freshOutOfBand_; // evaluated outside the band since the last crossing scan
+    std::vector<float> values_;
+};
+
+// signedFloodFill gives a tile the sign at the end of its neighbour node, which is wrong where
+// that end is a dent of the band: the skin once had a 4096-voxel column of "inside" above the
+// hand. No surface crosses a tile, so the function's sign at its centre is its sign. Checked:
+// every inside tile, and the leaf-sized outside tiles within the band's box (the larger ones far
+// outside are many and right). Returns the number of evaluations.
+size_t signTiles(const OrganField& field, openvdb::FloatGrid& grid) {
+    const double h = grid.voxelSize()[0];
+    const float background = grid.background();
+    const openvdb::CoordBBox bandBox = grid.evalActiveVoxelBoundingBox();
+    auto checkedTile = [&](const auto& it) {
+        return !it.isVoxelValue() &&
+               (*it < 0 || (it.getLevel() == 1 && bandBox.hasOverlap(it.getBoundingBox())));
+    };
+    std::vector<openvdb::CoordBBox> tiles;
+    for (auto it = grid.tree().cbeginValueOff(); it; ++it)
+        if (checkedTile(it)) tiles.push_back(it.getBoundingBox());
+    std::vector<char> tileInside(tiles.size());
+    tbb::parallel_for(size_t(0), tiles.size(), [&](size_t i) {
+        const openvdb::Vec3d c = tiles[i].getCenter();
+        tileInside[i] = field.value(Vec3(c.x(), c.y(), c.z()) * h) < 0;
+    });
+    size_t tile = 0;
+    for (auto it = grid.tree().beginValueOff(); it; ++it)
+        if (checkedTile(it)) it.setValue(tileInside[tile++] ? -background : background);
+    return tiles.size();
+}
+
+// The HRBF quotient f/|grad f| is a distance only to first order: re-initialise it. WENO5 with
+// forward Euler steps: half the cost of TVD-RK2, fewer voxels flagged by checkLevelSet's Eikonal
+// check, the surface moves by 0.002-0.003 mm on average at 0.5 mm voxels. First order would be
+// 6.7x cheaper but flags twice the bound on the tendons (docs/performance.md, "What the
+// renormalisation costs and buys").
+void renormalize(openvdb::FloatGrid& grid, double halfWidthVoxels) {
+    openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(grid);
+    tracker.setSpatialScheme(openvdb::math::HJWENO5_BIAS);
+    tracker.setTemporalScheme(openvdb::math::TVD_RK1);
+    tracker.setNormCount(int(std::ceil(2 * halfWidthVoxels)) + 2);
+    tracker.normalize();
+    trimBand(grid, int(std::ceil(halfWidthVoxels)));
 }
 
 } // namespace
@@ -126,180 +332,25 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
     grid->setTransform(openvdb::math::Transform::createLinearTransform(h));
     grid->setGridClass(openvdb::GRID_LEVEL_SET);
     grid->setName(gridName);
-    auto acc = grid->getAccessor();
-
-    // Voxels already queued or evaluated.
-    openvdb::MaskGrid visited;
-    auto seen = visited.getAccessor();
-    // Every voxel evaluated, with the function's value. Those outside the band keep their own sign
-    // (not signedFloodFill's guess), and one of them next to a voxel of the other sign holds a
-    // piece of surface where the function is steeper than a distance (the skin's blend has such
-    // places; distance-like functions do not).
-    openvdb::FloatGrid evaluated(0.0f);
-    auto evalAcc = evaluated.getAccessor();
-
-    std::vector<Coord> frontier;
-    auto enqueue = [&](const Coord& c) {
-        if (seen.isValueOn(c)) return;
-        seen.setValueOn(c);
-        frontier.push_back(c);
-    };
-    auto enqueueNeighbours = [&](const Coord& c) {
-        enqueue(c.offsetBy(1, 0, 0));
-        enqueue(c.offsetBy(-1, 0, 0));
-        enqueue(c.offsetBy(0, 1, 0));
-        enqueue(c.offsetBy(0, -1, 0));
-        enqueue(c.offsetBy(0, 0, 1));
-        enqueue(c.offsetBy(0, 0, -1));
-    };
-    auto voxelOf = [h](const Vec3& p) {
-        return Coord(int(std::lround(p.x() / h)), int(std::lround(p.y() / h)),
-                     int(std::lround(p.z() / h)));
-    };
-    for (const Vec3& p : seedPointsMm) {
-        const Coord c = voxelOf(p);
-        for (int dx = -1; dx <= 1; ++dx)
-            for (int dy = -1; dy <= 1; ++dy)
-                for (int dz = -1; dz <= 1; ++dz) enqueue(c.offsetBy(dx, dy, dz));
-    }
-
-    // Voxels kept at steep crossings: the band around them is widened below.
-    openvdb::MaskGrid crossings;
-    // A steep crossing between out-of-band voxels a (value va) and b: both join the band with
-    // their distance to the crossing interpolated along the edge (in mm, signs kept).
-    auto keepCrossing = [&](const Coord& a, float va, const Coord& b, float vb) {
-        const float edge = float(h * (b - a).asVec3d().length());
-        const float ta = edge * std::abs(va) / (std::abs(va) + std::abs(vb));
-        const float da = std::copysign(std::max(ta, 1e-4f * float(h)), va);
-        const float db = std::copysign(std::max(edge - ta, 1e-4f * float(h)), vb);
-        for (const auto& [c, d] : {std::pair<Coord, float>(a, da), std::pair<Coord, float>(b, db)}) {
-            if (acc.isValueOn(c)) {
-                if (std::abs(d) < std::abs(acc.getValue(c))) acc.setValue(c, d);
-                continue;
-            }
-            acc.setValueOn(c, d);
-            crossings.tree().setValueOn(c);
-            // All 26 neighbours: marching tetrahedra reads the cube corners and diagonals.
-            for (int dx = -1; dx <= 1; ++dx)
-                for (int dy = -1; dy <= 1; ++dy)
-                    for (int dz = -1; dz <= 1; ++dz) enqueue(c.offsetBy(dx, dy, dz));
-        }
-    };
 
     NarrowBandStats stats;
-    std::vector<float> values;
-    std::vector<Coord> freshOutOfBand; // evaluated outside the band since the last crossing scan
-    while (!frontier.empty()) {
-        ++stats.waves;
-        std::vector<Coord> wave;
-        wave.swap(frontier);
-        values.resize(wave.size());
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, wave.size(), 256),
-                          [&](const tbb::blocked_range<size_t>& r) {
-                              for (size_t i = r.begin(); i != r.end(); ++i) {
-                                  const Coord& c = wave[i];
-                                  values[i] = float(field.value(Vec3(c.x(), c.y(), c.z()) * h));
-                              }
-                          });
-        stats.fieldEvaluations += wave.size();
-        // Wave order is deterministic (it follows from the seeds), so is the flood.
-        for (size_t i = 0; i < wave.size(); ++i) {
-            const Coord& c = wave[i];
-            const float v = values[i];
-            if (!std::isfinite(v)) continue;
-            evalAcc.setValueOn(c, v);
-            if (std::abs(v) < background) {
-                acc.setValueOn(c, v);
-                enqueueNeighbours(c);
-            } else {
-                freshOutOfBand.push_back(c);
-            }
+    {
+        BandFlood flood(field, h, background, *grid);
+        flood.seed(seedPointsMm);
+        flood.run(stats);
+        flood.widenAroundCrossings(std::max(1, int(std::ceil(options.halfWidthVoxels)) - 1));
+        flood.fillSigns();
+        stats.fieldEvaluations += signTiles(field, *grid);
+        // Before renormalising, so that the band next to a dropped piece is renormalised away.
+        if (field.onePiece()) {
+            std::vector<Coord> keep;
+            for (const Vec3& p : field.onePieceKeepPoints())
+                keep.push_back(flood.voxelOf(p));
+            keepLargestPiece(*grid, keep);
         }
-        if (!frontier.empty()) continue;
-        {
-            openvdb::MaskGrid freshMask;
-            auto freshAcc = freshMask.getAccessor();
-            for (const Coord& c : freshOutOfBand)
-                freshAcc.setValueOn(c);
-            for (const SteepCrossing& x :
-                 steepCrossings(evaluated, background, freshOutOfBand, freshMask))
-                keepCrossing(x.a, x.va, x.b, x.vb);
-            freshOutOfBand.clear();
-        }
-        // Marching tetrahedra reads every corner of every cube with an active corner, so every
-        // voxel next to the band, diagonals included, needs the function's own sign: evaluate the
-        // ones the face-neighbour flood missed (and flood on from any that lie in the band).
-        openvdb::MaskGrid corners;
-        corners.topologyUnion(*grid);
-        openvdb::tools::dilateActiveValues(corners.tree(), 1,
-                                           openvdb::tools::NN_FACE_EDGE_VERTEX,
-                                           openvdb::tools::IGNORE_TILES);
-        corners.topologyDifference(visited);
-        for (auto it = corners.cbeginValueOn(); it; ++it)
-            enqueue(it.getCoord());
     }
-    // Where the function is steep, the voxels a few steps from a kept crossing read beyond the
-    // band although they are within it: they join it at the band's edge, so that the
-    // renormalisation gives them (and the crossing voxels next to them) distances.
-    openvdb::tools::dilateActiveValues(crossings.tree(),
-                                       std::max(1, int(std::ceil(options.halfWidthVoxels)) - 1),
-                                       openvdb::tools::NN_FACE_EDGE_VERTEX,
-                                       openvdb::tools::IGNORE_TILES);
-    for (auto it = crossings.cbeginValueOn(); it; ++it) {
-        float v;
-        if (!acc.isValueOn(it.getCoord()) && evalAcc.probeValue(it.getCoord(), v))
-            acc.setValueOn(it.getCoord(), std::copysign(0.999f * background, v));
-    }
-    // Inside regions beyond the band become -background (tiles where whole nodes are inside);
-    // then every voxel the flood evaluated outside the band gets its own sign back.
-    openvdb::tools::signedFloodFill(grid->tree());
-    for (auto it = evaluated.cbeginValueOn(); it; ++it)
-        if (!acc.isValueOn(it.getCoord()))
-            acc.setValueOff(it.getCoord(), *it < 0 ? -background : background);
-    // signedFloodFill gives a tile the sign at the end of its neighbour node, which is wrong
-    // where that end is a dent of the band: the skin once had a 4096-voxel column of "inside"
-    // above the hand. No surface crosses a tile, so the function's sign at its centre is its sign.
-    // Checked: every inside tile, and the leaf-sized outside tiles within the band's box (the
-    // larger ones far outside are many and right).
-    const openvdb::CoordBBox bandBox = grid->evalActiveVoxelBoundingBox();
-    auto checkedTile = [&](const auto& it) {
-        return !it.isVoxelValue() &&
-               (*it < 0 || (it.getLevel() == 1 && bandBox.hasOverlap(it.getBoundingBox())));
-    };
-    std::vector<openvdb::CoordBBox> tiles;
-    for (auto it = grid->tree().cbeginValueOff(); it; ++it)
-        if (checkedTile(it)) tiles.push_back(it.getBoundingBox());
-    std::vector<char> tileInside(tiles.size());
-    tbb::parallel_for(size_t(0), tiles.size(), [&](size_t i) {
-        const openvdb::Vec3d c = tiles[i].getCenter();
-        tileInside[i] = field.value(Vec3(c.x(), c.y(), c.z()) * h) < 0;
-    });
-    stats.fieldEvaluations += tiles.size();
-    size_t tile = 0;
-    for (auto it = grid->tree().beginValueOff(); it; ++it)
-        if (checkedTile(it)) it.setValue(tileInside[tile++] ? -background : background);
-
-    // Before renormalising, so that the band next to a dropped piece is renormalised away.
-    if (field.onePiece()) {
-        std::vector<Coord> keep;
-        for (const Vec3& p : field.onePieceKeepPoints())
-            keep.push_back(voxelOf(p));
-        keepLargestPiece(*grid, keep);
-    }
-
-    if (options.renormalize && grid->activeVoxelCount() > 0) {
-        // The HRBF quotient f/|grad f| is a distance only to first order: re-initialise it.
-        // WENO5 with forward Euler steps: half the cost of TVD-RK2, fewer voxels flagged by
-        // checkLevelSet's Eikonal check, the surface moves by 0.002-0.003 mm on average at 0.5 mm
-        // voxels. First order would be 6.7x cheaper but flags twice the bound on the tendons
-        // (docs/performance.md, "What the renormalisation costs and buys").
-        openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(*grid);
-        tracker.setSpatialScheme(openvdb::math::HJWENO5_BIAS);
-        tracker.setTemporalScheme(openvdb::math::TVD_RK1);
-        tracker.setNormCount(int(std::ceil(2 * options.halfWidthVoxels)) + 2);
-        tracker.normalize();
-        trimBand(*grid, int(std::ceil(options.halfWidthVoxels)));
-    }
+    if (options.renormalize && grid->activeVoxelCount() > 0)
+        renormalize(*grid, options.halfWidthVoxels);
     stats.activeVoxels = size_t(grid->activeVoxelCount());
     if (statsOut) *statsOut = stats;
     return grid;
