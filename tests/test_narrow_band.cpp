@@ -175,6 +175,38 @@ TEST(NarrowBand, HrbfSphereMatchesAnalyticArea) {
     EXPECT_NEAR(openvdb::tools::levelSetArea(*grid), 4 * M_PI * 64, 0.015 * 4 * M_PI * 64);
 }
 
+// A bone primitive's value must not depend on how far its box reaches (the skin reads the bones
+// through wider boxes than the sampler) and must not jump where the HRBF stops being trusted
+// (4 mm beyond the vertex box): a jump there once put steps and a handle into the skin.
+TEST(NarrowBand, BonePrimitiveIsContinuousAndIndependentOfItsMargin) {
+    std::vector<Vec3> p, n;
+    for (const Vec3& q : spherePoints(Vec3::Zero(), 8.0, 150)) {
+        p.push_back(q);
+        n.push_back(q.normalized());
+    }
+    static Hrbf h; // outlives the primitives
+    h = Hrbf::fit(p, n);
+    Aabb box;
+    for (const Vec3& q : p) box.expand(q);
+    const HrbfBonePrimitive narrow(&h, box, Rigid::Identity(), 4.0);
+    const HrbfBonePrimitive wide(&h, box, Rigid::Identity(), 20.0);
+    const double edge = box.hi.x() + HrbfBonePrimitive::kHrbfTrustMarginMm;
+    for (const Vec3& dir : {Vec3(1, 0, 0), Vec3(1, 1, 0).normalized(), Vec3(1, 1, 1).normalized()}) {
+        for (double r = 0; r < 30; r += 0.25) {
+            const Vec3 q = r * dir;
+            if (narrow.bounds().contains(q)) {
+                EXPECT_EQ(narrow.value(q), wide.value(q)) << q.transpose();
+            }
+        }
+    }
+    // Across the face of the trust box: continuous.
+    const double jump = wide.value(Vec3(edge + 1e-3, 0, 0)) - wide.value(Vec3(edge - 1e-3, 0, 0));
+    EXPECT_LT(std::abs(jump), 0.01) << jump;
+    // Beyond it: about the distance to the sphere (radius 8), and never inside.
+    EXPECT_NEAR(wide.value(Vec3(25, 0, 0)), 17.0, 1.0);
+    EXPECT_GT(wide.value(Vec3(15, 15, 15)), 0.0);
+}
+
 TEST(NarrowBand, SameGridWithOneAndTwoThreads) {
     const OrganField field("bone", {std::make_shared<SpherePrimitive>(Vec3::Zero(), 6.0),
                                     std::make_shared<SpherePrimitive>(Vec3(9, 0, 0), 5.0)});

@@ -283,9 +283,10 @@ TEST(Skin, ThicknessAtControlPointsMyoHand) {
     expectThickness(myohandSkinRig(dir), 1.0, "MyoHand");
 }
 
-// One closed surface in the rest pose. (The Euler characteristic the issue asks to be 2 is not
-// yet: the mesh has a handle, see docs/skin.md; printed, not asserted.)
-void expectOneMainSurface(const Rig& rig, double voxelMm, const std::string& what) {
+// One closed surface in the rest pose, with Euler characteristic at least minEuler (2 would be a
+// sphere's; both hands' skins still have one handle, at the thumb's web: docs/skin.md).
+void expectOneMainSurface(const Rig& rig, double voxelMm, const std::string& what,
+                          long long minEuler) {
     voxelMm = skinTestVoxel(voxelMm);
     FrameOptions options;
     options.voxelSizeMm = voxelMm;
@@ -293,18 +294,22 @@ void expectOneMainSurface(const Rig& rig, double voxelMm, const std::string& wha
     const auto skin = gridNamed(frame, "skin");
     ASSERT_TRUE(skin);
     const long long euler = expectOneClosedSkin(*skin, what);
+    // Counted on the marching-tetrahedra mesh (V - E + F, exact); LevelSetMeasure's curvature
+    // integral is printed beside it (docs/skin.md: it does not resolve the skin's creases).
+    EXPECT_GE(euler, minEuler) << what;
+    EXPECT_LE(euler, 2) << what;
     std::cout << what << ": skin mesh Euler characteristic " << euler << " (LevelSetMeasure "
               << openvdb::tools::levelSetEulerCharacteristic(*skin) << ")\n";
 }
 
 TEST(Skin, OneMainClosedSurfaceInTheRestPose) {
-    expectOneMainSurface(builtinRig(), 1.0, "built-in 1 mm");
+    expectOneMainSurface(builtinRig(), 1.0, "built-in 1 mm", 0);
 }
 
 TEST(Skin, OneMainClosedSurfaceInTheRestPoseMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
-    expectOneMainSurface(myohandSkinRig(dir), 1.0, "MyoHand 1 mm");
+    expectOneMainSurface(myohandSkinRig(dir), 1.0, "MyoHand 1 mm", 0);
 }
 
 // Index and middle fingers pressed together: their control points stop at the mid-surface

@@ -13,13 +13,16 @@ double HrbfBonePrimitive::valueAndGradient(const Vec3& pWorld, Vec3& gradientOut
     if (!hrbfBounds_.contains(q)) {
         // Away from its centres the HRBF may have zero sets of its own (a MyoHand bone's read
         // -3 mm on another bone's surface, 10 mm from its own): ignore them.
+        // Continuous across the box: the HRBF's value at the nearest point of the box plus the
+        // distance to it (the skin reads the bones up to 19 mm away; a jump there made steps
+        // in its surface).
         const Vec3 nearest = q.cwiseMax(hrbfBounds_.lo).cwiseMin(hrbfBounds_.hi);
         const Vec3 away = q - nearest;
         const double d = away.norm();
         gradientOut = worldFromBone_.linear() * (d > 0 ? Vec3(away / d) : Vec3(Vec3::UnitX()));
-        // The box is the vertex bounds grown by the trust margin, so the surface is at least
-        // that far.
-        return d + kHrbfTrustMarginMm;
+        Vec3 g;
+        const double f = hrbf_->valueAndGradient(nearest, g);
+        return std::max(f / std::max(g.norm(), 1e-3), 0.0) + d;
     }
     Vec3 g;
     const double f = hrbf_->valueAndGradient(q, g);

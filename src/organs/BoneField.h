@@ -12,9 +12,10 @@ namespace handvdb {
 
 /// @brief One bone: value(p) = f(q) / |grad f(q)| with q = boneFromWorld * p, a first-order
 /// signed distance (mm) to the HRBF surface, within kHrbfTrustMarginMm of the bone's vertex
-/// bounds (in its frame); beyond, the distance to that box plus the trust margin (a lower bound
-/// of the distance to the bone). Bounds: the vertex bounds dilated by marginMm. The value does
-/// not depend on marginMm, which only says how far the primitive reaches.
+/// bounds (in its frame); beyond, that value at the nearest point of the box (at least 0) plus
+/// the distance to the box: continuous, and blind to zero sets the HRBF may have far from its
+/// centres. Bounds: the vertex bounds dilated by marginMm. The value does not depend on
+/// marginMm, which only says how far the primitive reaches.
 class HrbfBonePrimitive : public FieldPrimitive {
   public:
     /// The HRBF is trusted this far (mm) from the bone's vertex bounds.
