@@ -251,13 +251,15 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
     auto acc = skin->getConstAccessor();
     openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler>
         sampler(acc, skin->transform());
-    size_t checked = 0, offSkin = 0, offThickness = 0;
+    size_t checked = 0, offSkin = 0, buried = 0, offThickness = 0;
     double worstSkin = 0, worstThickness = 0;
     for (const PlacedSkinPoint& p : placed) {
         if (!p.kept || p.contact) continue;
         ++checked;
         const Vec3& x = p.positionMm;
-        const double onSkin = std::abs(sampler.wsSample(openvdb::Vec3d(x.x(), x.y(), x.z())));
+        const double skinValue = sampler.wsSample(openvdb::Vec3d(x.x(), x.y(), x.z()));
+        const double onSkin = std::abs(skinValue);
+        buried += skinValue < -0.5 * voxelMm; // inside the skin: under another region's surface
         const double d = toInternal.closest(x).distance;
         worstSkin = std::max(worstSkin, onSkin);
         worstThickness = std::max(worstThickness, std::abs(d - p.thicknessMm));
@@ -265,6 +267,9 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
         offThickness += std::abs(d - p.thicknessMm) > 0.5 * voxelMm;
     }
     EXPECT_GT(checked, 500u) << what;
+    std::cout << what << ": of " << checked << " control points, " << offThickness
+              << " off their thickness and " << offSkin << " off the skin (" << buried
+              << " of them inside it) by more than half a voxel\n";
     // Most points: the blend of neighbouring regions and the light smoothing move the surface
     // off a few (docs/skin.md, known limits).
     EXPECT_LE(double(offThickness), 0.05 * double(checked))
