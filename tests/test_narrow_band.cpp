@@ -157,20 +157,38 @@ TEST(NarrowBand, KeepLargestPieceDropsSpecksAndFillsCavities) {
     EXPECT_NEAR(meshVolume(mesh), ball, 0.005 * ball);
 }
 
+namespace {
+
+// An HRBF fitted to 150 points of a sphere of radius 8 mm at the origin, as a bone would be.
+struct SphereBone {
+    std::vector<Vec3> points;
+    Hrbf hrbf;
+    Aabb box; // the points' bounds
+};
+const SphereBone& sphereBone() {
+    static const SphereBone bone = [] {
+        SphereBone b;
+        std::vector<Vec3> normals;
+        for (const Vec3& q : spherePoints(Vec3::Zero(), 8.0, 150)) {
+            b.points.push_back(q);
+            normals.push_back(q.normalized());
+            b.box.expand(q);
+        }
+        b.hrbf = Hrbf::fit(b.points, normals);
+        return b;
+    }();
+    return bone;
+}
+
+} // namespace
+
 TEST(NarrowBand, HrbfSphereMatchesAnalyticArea) {
-    std::vector<Vec3> p, n;
-    for (const Vec3& q : spherePoints(Vec3::Zero(), 8.0, 150)) {
-        p.push_back(q);
-        n.push_back(q.normalized());
-    }
-    static Hrbf h; // outlives the primitive
-    h = Hrbf::fit(p, n);
-    Aabb box;
-    for (const Vec3& q : p) box.expand(q);
-    const OrganField field("bone", {std::make_shared<HrbfBonePrimitive>(&h, box, Rigid::Identity(), 3.0)});
+    const SphereBone& bone = sphereBone();
+    const OrganField field("bone", {std::make_shared<HrbfBonePrimitive>(&bone.hrbf, bone.box,
+                                                                        Rigid::Identity(), 3.0)});
     NarrowBandOptions opt;
     opt.voxelSizeMm = 0.4;
-    auto grid = sampleNarrowBand(field, p, "bone", opt);
+    auto grid = sampleNarrowBand(field, bone.points, "bone", opt);
     EXPECT_EQ(levelSetProblems(*grid), "");
     EXPECT_NEAR(openvdb::tools::levelSetArea(*grid), 4 * M_PI * 64, 0.015 * 4 * M_PI * 64);
 }
@@ -179,18 +197,10 @@ TEST(NarrowBand, HrbfSphereMatchesAnalyticArea) {
 // through wider boxes than the sampler) and must not jump where the HRBF stops being trusted
 // (4 mm beyond the vertex box): a jump there once put steps and a handle into the skin.
 TEST(NarrowBand, BonePrimitiveIsContinuousAndIndependentOfItsMargin) {
-    std::vector<Vec3> p, n;
-    for (const Vec3& q : spherePoints(Vec3::Zero(), 8.0, 150)) {
-        p.push_back(q);
-        n.push_back(q.normalized());
-    }
-    static Hrbf h; // outlives the primitives
-    h = Hrbf::fit(p, n);
-    Aabb box;
-    for (const Vec3& q : p) box.expand(q);
-    const HrbfBonePrimitive narrow(&h, box, Rigid::Identity(), 4.0);
-    const HrbfBonePrimitive wide(&h, box, Rigid::Identity(), 20.0);
-    const double edge = box.hi.x() + HrbfBonePrimitive::kHrbfTrustMarginMm;
+    const SphereBone& bone = sphereBone();
+    const HrbfBonePrimitive narrow(&bone.hrbf, bone.box, Rigid::Identity(), 4.0);
+    const HrbfBonePrimitive wide(&bone.hrbf, bone.box, Rigid::Identity(), 20.0);
+    const double edge = bone.box.hi.x() + HrbfBonePrimitive::kHrbfTrustMarginMm;
     for (const Vec3& dir : {Vec3(1, 0, 0), Vec3(1, 1, 0).normalized(), Vec3(1, 1, 1).normalized()}) {
         for (double r = 0; r < 30; r += 0.25) {
             const Vec3 q = r * dir;
