@@ -12,8 +12,8 @@ double HrbfBonePrimitive::valueAndGradient(const Vec3& pWorld, Vec3& gradientOut
     const Vec3 q = boneFromWorld_ * pWorld;
     if (!hrbfBounds_.contains(q)) {
         // Away from its centres the HRBF may have zero sets of its own (a MyoHand bone's read
-        // -3 mm on another bone's surface, 10 mm from its own): ignore them.
-        // Continuous across the box: the HRBF's value at the nearest point of the box plus the
+        // -3 mm on another bone's surface, 10 mm from its own): ignore them, and stay
+        // continuous across the box with its value at the nearest point of the box plus the
         // distance to it (the skin reads the bones up to 19 mm away; a jump there made steps
         // in its surface).
         const Vec3 nearest = q.cwiseMax(hrbfBounds_.lo).cwiseMin(hrbfBounds_.hi);

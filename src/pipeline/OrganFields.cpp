@@ -14,11 +14,10 @@ namespace {
 // (docs/anatomy-format.md).
 constexpr double kCurveBlendMm = 1.5;
 
-// Tendons and muscles are pushed out of a bone field with this fixed margin. A bone primitive's
-// value beyond a few mm from its bone depends on its margin (the HRBF quotient inside its box, a
-// lower bound outside it), and the margin only says how far a box reaches for sampling: with the
-// sampling margin, the skin's copy of the internal structure (wider boxes) once had a MyoHand
-// muscle 3.6 mm away from the sampled one.
+// Tendons and muscles are pushed out of a bone field with this fixed margin. The margin says how
+// far a bone's box reaches: with a wider one a bone pushes curve points it otherwise does not
+// reach, and the skin's copy of the internal structure (19 mm wider boxes) once had MyoHand
+// muscles up to 1.8 mm away from the sampled ones.
 constexpr double kBonePushMarginMm = 4.0;
 } // namespace
 
