@@ -307,8 +307,9 @@ void expectOneMainSurface(const Rig& rig, double voxelMm, const std::string& wha
               << openvdb::tools::levelSetEulerCharacteristic(*skin) << ")\n";
 }
 
+// The built-in hand's skin is a sphere topologically (Euler characteristic 2: no handle).
 TEST(Skin, OneMainClosedSurfaceInTheRestPose) {
-    expectOneMainSurface(builtinRig(), 1.0, "built-in 1 mm", 0);
+    expectOneMainSurface(builtinRig(), 1.0, "built-in 1 mm", 2);
 }
 
 TEST(Skin, OneMainClosedSurfaceInTheRestPoseMyoHand) {

@@ -342,6 +342,18 @@ AnatomyDescription buildDefaultAnatomy(const Rig& rig) {
                                  at.point(r.mc, 0.6, sideMc + lift, 0.6 * m.maxMm),
                                  at.point(r.pp, 0.15, sidePp, 0.8)}));
     }
+    // The first dorsal interosseus has a second, radial head from the thumb's metacarpal: it
+    // fills the first web space between the two metacarpals, dorsal to the adductor. Without it
+    // the adductor pollicis is a bar across an empty web and the skin gets a handle there.
+    {
+        const Ray& thumb = rays[1];
+        const Ray& index = rays[2];
+        const Vec3 lift = 0.4 * at.dorsal();
+        curves.push_back(muscle("DI1_radial", 4.5, 0.8,
+                                {at.point(thumb.mc, 0.3, at.ulnar(thumb.mc) + lift, 1.0),
+                                 at.point(thumb.mc, 0.7, at.ulnar(thumb.mc) + lift, 2.5),
+                                 at.point(index.pp, 0.15, at.radial(index.pp), 0.8)}));
+    }
 
     // --- Thenar eminence.
     // --------------------------------------------------------------------------
