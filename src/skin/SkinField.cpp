@@ -35,6 +35,10 @@ constexpr double kDuplicateMm = 0.2;
 // The internal structure's normals turn sharply where a tendon meets a bone; the skin over them
 // does not. Each fit normal is averaged with its neighbours' within this radius (mm).
 constexpr double kNormalSmoothingMm = 5.0;
+// ... and over the wrist and forearm, the widest and smoothest part, over its bridge radius: with
+// 5 mm, MyoHand's forearm skin wrapped the flexor muscles leaving the bones at the elbow and the
+// bones separately, joined at both ends (a handle).
+constexpr double kWristNormalSmoothingMm = 12.0;
 
 std::vector<Vec3> smoothedNormals(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
                                   double radiusMm) {
@@ -63,10 +67,10 @@ Vec3 quantised(const Vec3& v, double step) {
 SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
                                  std::vector<Vec3> ownPointsRegion,
                                  std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
-                                 double weightRadiusMm, int chain)
+                                 double weightRadiusMm, int chain, int group)
     : hrbf_(std::move(hrbf)), own_(std::move(ownPointsRegion)),
       ownNormals_(std::move(ownNormalsRegion)), regionFromWorld_(worldFromRegion.inverse()),
-      radiusMm_(weightRadiusMm), chain_(chain) {
+      radiusMm_(weightRadiusMm), chain_(chain), group_(group) {
     for (const Vec3& p : own_)
         ownBox_.expand(p);
     worldBounds_ = ownBox_.dilated(kInwardReach * radiusMm_).transformed(worldFromRegion);
@@ -154,7 +158,7 @@ double SkinPrimitive::value(const Vec3& p) const {
         if (w <= 0) continue;
         const int g = region.group();
         sw[g] += w;
-        swf[g] += w * region.value(p, g > 0 ? contact(g) : 0.0);
+        swf[g] += w * region.value(p, region.chain() > 0 ? contact(region.chain()) : 0.0);
     }
     double v = OrganField::kFarOutside;
     for (int g = 0; g < 6; ++g)
@@ -218,7 +222,9 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         for (uint32_t i : region.overlapPoints)
             add(i);
         if (e.points.size() < kMinFitPoints) return;
-        e.normals = smoothedNormals(e.points, e.normals, kNormalSmoothingMm);
+        e.normals = smoothedNormals(e.points, e.normals,
+                                    region.kind == SkinRegionKind::Wrist ? kWristNormalSmoothingMm
+                                                                         : kNormalSmoothingMm);
         if (cache) {
             const SkinFitCache::Entry* old = cache->find(r);
             if (old && old->points == e.points && old->normals == e.normals) {
@@ -247,7 +253,8 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         regions.emplace_back(
             fits[r].hrbf, std::vector<Vec3>(fits[r].points.begin(), fits[r].points.begin() + own),
             std::vector<Vec3>(fits[r].normals.begin(), fits[r].normals.begin() + own),
-            worldFromBone[size_t(region.bone)], skinWeightRadiusMm(region.kind), region.chain);
+            worldFromBone[size_t(region.bone)], skinWeightRadiusMm(region.kind), region.chain,
+            skinBlendGroup(rig, region));
         if (cache && solved[r]) cache->store(r, fits[r]);
     }
     for (const PlacedSkinPoint& p : placed)

@@ -28,7 +28,7 @@ class SkinRegionField {
   public:
     SkinRegionField(std::shared_ptr<const Hrbf> hrbf, std::vector<Vec3> ownPointsRegion,
                     std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
-                    double weightRadiusMm, int chain);
+                    double weightRadiusMm, int chain, int group);
     /// World bounds of the weight's support.
     const Aabb& bounds() const { return worldBounds_; }
     /// Weight at p (world mm); `inward` (1..3) scales how far the support reaches into the hand.
@@ -36,8 +36,11 @@ class SkinRegionField {
     /// Value at p (world mm); contactMm: digitContactValue of the region's digit at p (ignored for
     /// palm and wrist regions).
     double value(const Vec3& pWorld, double contactMm) const;
-    /// The blend group: the digit (1-5) of a finger or thumb region, 0 for the palm and wrist.
-    int group() const { return chain_; }
+    /// The digit (1-5) of a finger or thumb region, whose skin stops at contact; 0 for the rest.
+    int chain() const { return chain_; }
+    /// The blend group (skinBlendGroup): the digit, the thumb's metacarpal included; 0 for the
+    /// palm and wrist.
+    int group() const { return group_; }
 
   private:
     std::shared_ptr<const Hrbf> hrbf_;
@@ -46,7 +49,7 @@ class SkinRegionField {
     Rigid regionFromWorld_;
     double radiusMm_;
     Aabb worldBounds_;
-    int chain_;
+    int chain_, group_;
 };
 
 /// @brief The whole skin as one primitive. Regions are joined in blend groups (each digit's

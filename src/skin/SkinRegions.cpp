@@ -151,6 +151,14 @@ double skinPointSpacingMm(SkinRegionKind kind) {
     return parametersOf(kind).spacingMm;
 }
 
+int skinBlendGroup(const Rig& rig, const SkinRegion& region) {
+    if (region.chain > 0) return region.chain;
+    // Blended with the index metacarpal, the thumb metacarpal's two disagreeing fits made a thin
+    // film with holes across the first web space (a handle in the skin, on both hands).
+    const RigBone& b = rig.bones.at(size_t(region.bone));
+    return b.kind == BoneKind::Metacarpal && b.digit == 1 ? 1 : 0;
+}
+
 double skinBridgeRadiusMm(SkinRegionKind kind) {
     return parametersOf(kind).bridgeMm;
 }

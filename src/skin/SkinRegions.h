@@ -31,6 +31,11 @@ double skinThicknessMm(const SkinRegion& region, double palmarCosine);
 /// points near it): one's bone is the other's parent, or both lie in the palm or the wrist.
 bool skinRegionsAdjacent(const Rig& rig, const SkinRegion& a, const SkinRegion& b);
 
+/// @brief The skin's blend group of the region (SkinField): its digit for the regions of a finger
+/// or of the thumb, the thumb's metacarpal included (it moves with the thumb); 0 for the palm and
+/// the wrist. Regions blend by a partition of unity inside a group, and groups by a union.
+int skinBlendGroup(const Rig& rig, const SkinRegion& region);
+
 /// @brief Spacing (mm) of the region's control points: closer on the fingers, whose surface bends
 /// more, than on the palm.
 double skinPointSpacingMm(SkinRegionKind kind);
