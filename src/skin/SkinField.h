@@ -52,9 +52,9 @@ class SkinRegionField {
     int chain_, group_;
 };
 
-/// @brief The whole skin as one primitive. Regions are joined in blend groups (each digit's
-/// phalanges; the palm: metacarpals, eminences and wrist) by a partition of unity, and the groups
-/// by a union:
+/// @brief The whole skin as one primitive. Regions are joined in blend groups (skinBlendGroup:
+/// each digit's phalanges, the thumb's with its metacarpal; the palm: metacarpals 2-5, the
+/// hypothenar and the wrist) by a partition of unity, and the groups by a union:
 ///
 ///     group_g(p) = (sum_r w_r f_r + eps F) / (sum_r w_r + eps),  F = I(p) - minThicknessMm
 ///     value(p)   = min( max( min_g group_g(p), I(p) - maxReachMm ), I(p) - minThicknessMm )
