@@ -35,9 +35,9 @@ constexpr double kDuplicateMm = 0.2;
 // The internal structure's normals turn sharply where a tendon meets a bone; the skin over them
 // does not. Each fit normal is averaged with its neighbours' within this radius (mm).
 constexpr double kNormalSmoothingMm = 5.0;
-// ... and over the wrist and forearm, the widest and smoothest part, over its bridge radius: with
-// 5 mm, MyoHand's forearm skin wrapped the flexor muscles leaving the bones at the elbow and the
-// bones separately, joined at both ends (a handle).
+// ... and over 12 mm on the wrist and forearm, the widest and smoothest part: with 5 mm,
+// MyoHand's forearm skin wrapped the flexor muscles leaving the bones at the elbow and the bones
+// separately, joined at both ends (a handle). 12-20 mm remove it; 8 and 10 mm do not.
 constexpr double kWristNormalSmoothingMm = 12.0;
 
 std::vector<Vec3> smoothedNormals(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
