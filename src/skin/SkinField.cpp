@@ -32,14 +32,6 @@ constexpr double kFitSmoothing = 0.01;
 // Fit points closer than this are merged by the HRBF solver (mm).
 constexpr double kDuplicateMm = 0.2;
 
-// The internal structure's normals turn sharply where a tendon meets a bone; the skin over them
-// does not. Each fit normal is averaged with its neighbours' within this radius (mm).
-constexpr double kNormalSmoothingMm = 5.0;
-// ... and over 12 mm on the wrist and forearm, the widest and smoothest part: with 5 mm,
-// MyoHand's forearm skin wrapped the flexor muscles leaving the bones at the elbow and the bones
-// separately, joined at both ends (a handle). 12-20 mm remove it; 8 and 10 mm do not.
-constexpr double kWristNormalSmoothingMm = 12.0;
-
 std::vector<Vec3> smoothedNormals(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
                                   double radiusMm) {
     std::vector<Vec3> out(normals.size());
@@ -222,9 +214,7 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         for (uint32_t i : region.overlapPoints)
             add(i);
         if (e.points.size() < kMinFitPoints) return;
-        e.normals = smoothedNormals(e.points, e.normals,
-                                    region.kind == SkinRegionKind::Wrist ? kWristNormalSmoothingMm
-                                                                         : kNormalSmoothingMm);
+        e.normals = smoothedNormals(e.points, e.normals, skinNormalSmoothingMm(region.kind));
         if (cache) {
             const SkinFitCache::Entry* old = cache->find(r);
             if (old && old->points == e.points && old->normals == e.normals) {

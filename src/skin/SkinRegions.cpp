@@ -30,32 +30,32 @@ namespace {
 
 // Per kind of region: skin plus subcutaneous tissue over the internal structure (bones and the
 // tendons and muscles on them), palmar and dorsal, mm; control point spacing; bridge radius;
-// weight radius (mm). Palmar pulp is much thicker than the dorsal skin (Murai 1997: fingertip
-// palmar soft tissue ~56 % of its volume, dorsal ~26 %, bone 18 %), and the totals put the finger
-// and palm thicknesses near MyoHand's contact capsules (docs/skin.md). Points are closer on the
-// fingers, whose surface bends more; the palm bridges wider grooves and its sparser points weigh
-// farther.
+// weight radius; normal smoothing radius (mm). Palmar pulp is much thicker than the dorsal skin
+// (Murai 1997: fingertip palmar soft tissue ~56 % of its volume, dorsal ~26 %, bone 18 %), and the
+// totals put the finger and palm thicknesses near MyoHand's contact capsules (docs/skin.md). Points
+// are closer on the fingers, whose surface bends more; the palm bridges wider grooves and its
+// sparser points weigh farther.
 struct KindParameters {
-    double palmarMm, dorsalMm, spacingMm, bridgeMm, weightMm;
+    double palmarMm, dorsalMm, spacingMm, bridgeMm, weightMm, normalSmoothingMm;
 };
 KindParameters parametersOf(SkinRegionKind kind) {
     switch (kind) {
     case SkinRegionKind::DistalPhalanx:
-        return {4.5, 2.0, 3.5, 8.0, 8.0};
+        return {4.5, 2.0, 3.5, 8.0, 8.0, 5.0};
     case SkinRegionKind::MiddlePhalanx:
-        return {3.5, 1.8, 4.0, 8.0, 8.0};
+        return {3.5, 1.8, 4.0, 8.0, 8.0, 5.0};
     case SkinRegionKind::ProximalPhalanx:
-        return {3.5, 2.0, 4.0, 8.0, 8.0};
+        return {3.5, 2.0, 4.0, 8.0, 8.0, 5.0};
     case SkinRegionKind::Metacarpal:
-        return {5.5, 2.5, 5.0, 16.0, 14.0};
+        return {5.5, 2.5, 5.0, 16.0, 14.0, 5.0};
     case SkinRegionKind::Thenar:
-        return {3.0, 2.5, 5.0, 16.0, 14.0};
+        return {3.0, 2.5, 5.0, 16.0, 14.0, 5.0};
     case SkinRegionKind::Hypothenar:
-        return {3.0, 2.5, 5.0, 16.0, 14.0};
+        return {3.0, 2.5, 5.0, 16.0, 14.0, 5.0};
     case SkinRegionKind::Wrist:
-        return {3.5, 2.5, 5.0, 16.0, 14.0};
+        return {3.5, 2.5, 5.0, 16.0, 14.0, 12.0};
     }
-    return {3.0, 2.0, 5.0, 16.0, 14.0};
+    return {3.0, 2.0, 5.0, 16.0, 14.0, 5.0};
 }
 
 bool inPalm(SkinRegionKind kind) {
@@ -157,6 +157,10 @@ int skinBlendGroup(const Rig& rig, const SkinRegion& region) {
     // film with holes across the first web space (a handle in the skin, on both hands).
     const RigBone& b = rig.bones.at(size_t(region.bone));
     return b.kind == BoneKind::Metacarpal && b.digit == 1 ? 1 : 0;
+}
+
+double skinNormalSmoothingMm(SkinRegionKind kind) {
+    return parametersOf(kind).normalSmoothingMm;
 }
 
 double skinBridgeRadiusMm(SkinRegionKind kind) {

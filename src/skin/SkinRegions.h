@@ -40,6 +40,13 @@ int skinBlendGroup(const Rig& rig, const SkinRegion& region);
 /// more, than on the palm.
 double skinPointSpacingMm(SkinRegionKind kind);
 
+/// @brief Radius (mm) over which a region's fit normals are averaged with their neighbours': the
+/// internal structure's normals turn sharply where a tendon meets a bone, the skin's do not.
+/// 5 mm; 12 mm on the wrist and forearm, the widest and smoothest part (with 5 mm, MyoHand's
+/// forearm skin wrapped the flexor muscles leaving the bones at the elbow and the bones
+/// separately, joined at both ends: a handle; 12-20 mm remove it, 8 and 10 mm do not).
+double skinNormalSmoothingMm(SkinRegionKind kind);
+
 /// @brief The skin bridges grooves of the internal structure narrower than about twice this
 /// (mm): soft tissue fills the gaps between tendons, muscles and bones, widest in the palm.
 double skinBridgeRadiusMm(SkinRegionKind kind);
