@@ -317,7 +317,9 @@ TEST(BadInputJson, PoseAnimationAndAnatomyKeys) {
     const std::string path = dir + "/x.json";
     const std::vector<std::pair<std::string, std::string>> poses = {
         {R"([1, 2])", "(top level): expected an object, got array"},
-        {R"({"9proxph": {"flex": 1}, "toe": {}})", "unknown joint(s): 9proxph, toe (joints:"},
+        {R"({"9proxph": {"flex": 1}, "toe": {}})", "unknown joint(s): '9proxph', 'toe' (joints:"},
+        // An empty name is a key JSON allows (found by fuzz_pose: it used to index angle -1).
+        {R"({"": {"flex": 1}, "2midph": {"flex": 6}})", "unknown joint(s): '' (joints:"},
         {R"({"scaphoid": {"flex": 1}})", "scaphoid: bone 'scaphoid' is rigid"},
         {R"({"2proxph": {"flex": "40"}})", "2proxph.flex: expected a number, got string"},
         {R"({"2proxph": {"flex": 1e999}})", "not valid JSON: number overflow"},
@@ -336,7 +338,7 @@ TEST(BadInputJson, PoseAnimationAndAnatomyKeys) {
         {R"({"keyframes": [{"frame": 2, "pose": {}}, {"frame": 2, "pose": {}}]})",
          "keyframes[1].frame: frame 2 does not come after"},
         {R"({"keyframes": [{"frame": 1, "pose": {"6proxph": {}}}]})",
-         "keyframes[0].pose: (top level): unknown joint(s): 6proxph"},
+         "keyframes[0].pose: (top level): unknown joint(s): '6proxph'"},
         {R"({"fps": -1, "keyframes": [{"frame": 1, "pose": {}}]})", "fps: must be in (0, 1000]"},
         {R"({"interpolation": "cubic", "keyframes": [{"frame": 1, "pose": {}}]})",
          "interpolation: 'cubic' is not one of"},

@@ -18,16 +18,18 @@ Pose poseFromJson(const Rig& rig, const nlohmann::json& doc, const std::string& 
     top.requireObject();
     Pose pose = restPose(rig);
     pose.source = doc;
+    // Names are quoted and counted, not tested for an empty list: "" is a key JSON allows.
     std::string unknown;
+    int unknownCount = 0;
     for (auto it = doc.begin(); it != doc.end(); ++it) {
         const int b = rig.findJoint(it.key());
         if (b < 0) {
             if (rig.find(it.key()) >= 0)
                 top[it.key()].fail("bone '" + it.key() + "' is rigid (part of the wrist block or forearm) and has no joint");
-            unknown += (unknown.empty() ? "" : ", ") + it.key();
+            unknown += (unknownCount++ ? ", '" : "'") + it.key() + "'";
         }
     }
-    if (!unknown.empty()) {
+    if (unknownCount > 0) {
         std::string valid;
         for (const RigBone& b : rig.bones)
             if (!b.joint.empty()) valid += (valid.empty() ? "" : " ") + b.joint;
