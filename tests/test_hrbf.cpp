@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <random>
 
 using namespace handvdb;
@@ -36,6 +37,35 @@ TEST(Hrbf, InterpolatesValuesAndNormalsAtCentres) {
         EXPECT_NEAR(h.valueAndGradient(p[i], g), 0.0, 1e-7);
         EXPECT_NEAR((g - n[i]).norm(), 0.0, 1e-6);
     }
+}
+
+// Smoothing is given in the solver's normalised units, so in mm it grows with the cube of the
+// point set's size; maxSmoothingMm3 caps it (the skin's wrist region, docs/skin.md).
+TEST(Hrbf, SmoothingCapBoundsTheSmoothingOfLargePointSets) {
+    // The same noisy sphere at two sizes: radial noise of 3 % of the radius.
+    auto meanMissMm = [](double radius, double maxSmoothingMm3) {
+        std::vector<Vec3> p, n;
+        ellipsoidPoints(Vec3::Constant(radius), 300, p, n);
+        std::mt19937 rng(3);
+        std::uniform_real_distribution<double> noise(-0.03, 0.03);
+        for (Vec3& x : p)
+            x *= 1.0 + noise(rng);
+        const Hrbf h = Hrbf::fit(p, n, 1e-6, 0.01, maxSmoothingMm3);
+        double sum = 0;
+        for (const double d : hrbfSurfaceDistances(h, p))
+            sum += d;
+        return sum / double(p.size());
+    };
+    const double inf = std::numeric_limits<double>::infinity();
+    // Uncapped, the miss scales with the size: the normalised problems are the same.
+    const double small = meanMissMm(8.0, inf), large = meanMissMm(80.0, inf);
+    EXPECT_GT(small, 0.0);
+    EXPECT_NEAR(large / small, 10.0, 0.5);
+    // A cap above the small sphere's 0.01 x 8^3 ~ 5 mm^3 leaves it alone ...
+    EXPECT_DOUBLE_EQ(meanMissMm(8.0, 50.0), small);
+    // ... and brings the large one's miss down to a fraction of the uncapped one's.
+    const double capped = meanMissMm(80.0, 50.0);
+    EXPECT_LT(capped, 0.5 * large) << "uncapped " << large << " mm, capped " << capped << " mm";
 }
 
 TEST(Hrbf, ReproducesSphere) {

@@ -43,7 +43,7 @@ void mergeDuplicates(const std::vector<Vec3>& points, const std::vector<Vec3>& n
 } // namespace
 
 Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNormals,
-               double duplicateToleranceMm, double smoothing) {
+               double duplicateToleranceMm, double smoothing, double maxSmoothingMm3) {
     if (inCentres.size() != inNormals.size())
         throw Error("HRBF fit: " + std::to_string(inCentres.size()) + " points but " +
                     std::to_string(inNormals.size()) + " normals");
@@ -68,6 +68,9 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
     for (size_t i = 0; i < n; ++i)
         h.centres_[i] = (pts[i] - centroid) / h.scale_;
 
+    // In mm the fit's value at centre i is -smoothing x scale^3 x alpha_i (alpha in mm^-2).
+    const double scale3 = h.scale_ * h.scale_ * h.scale_;
+    smoothing = std::min(smoothing, maxSmoothingMm3 / scale3);
     const Eigen::Index dim = Eigen::Index(4 * n + 4);
     Eigen::MatrixXd A = Eigen::MatrixXd::Zero(dim, dim);
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(dim);

@@ -18,6 +18,7 @@
 
 #include "core/Types.h"
 
+#include <limits>
 #include <vector>
 
 namespace handvdb {
@@ -31,8 +32,12 @@ class Hrbf {
     /// stays regular. Throws handvdb::Error when fewer than 4 distinct points remain or the system
     /// is singular. `smoothing` >= 0 (in units of the normalised system, ~1e-4..1e-2) lets the
     /// surface approximate instead of interpolate (values and normals), for noisy scans.
+    /// The system is normalised by the points' RMS radius s, so `smoothing` acts on the fit in
+    /// millimetres as smoothing x s^3 mm^3 (the kernel |x|^3): the same value smooths a point set
+    /// 100 mm across a thousand times more than one 10 mm across. maxSmoothingMm3 caps that.
     static Hrbf fit(const std::vector<Vec3>& centres, const std::vector<Vec3>& normals,
-                    double duplicateToleranceMm = 1e-6, double smoothing = 0.0);
+                    double duplicateToleranceMm = 1e-6, double smoothing = 0.0,
+                    double maxSmoothingMm3 = std::numeric_limits<double>::infinity());
 
     /// Builds an HRBF from stored coefficients (as written by the rig file).
     static Hrbf fromCoefficients(std::vector<Vec3> centres, std::vector<double> alpha,

@@ -27,7 +27,8 @@ constexpr double kMaxReachMm = 14.0;
 constexpr size_t kMinFitPoints = 12;
 // The skin approximates its points rather than interpolating them (Hrbf::fit's smoothing, in
 // the solver's normalised units): the internal structure's ridges (a tendon on a bone) would
-// otherwise show through as bumps the skin does not have.
+// otherwise show through as bumps the skin does not have. In mm this is 0.01 x size^3, so it is
+// capped per region kind (skinMaxFitSmoothingMm3): the wrist is 4-10 times a fingertip's size.
 constexpr double kFitSmoothing = 0.01;
 // Fit points closer than this are merged by the HRBF solver (mm).
 constexpr double kDuplicateMm = 0.2;
@@ -224,7 +225,8 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         }
         try {
             e.hrbf = std::make_shared<const Hrbf>(
-                Hrbf::fit(e.points, e.normals, kDuplicateMm, kFitSmoothing));
+                Hrbf::fit(e.points, e.normals, kDuplicateMm, kFitSmoothing,
+                          skinMaxFitSmoothingMm3(region.kind)));
             solved[r] = 1;
         } catch (const Error&) {
             e.hrbf.reset(); // singular: the neighbours and the minimum layer cover it

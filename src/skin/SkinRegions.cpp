@@ -3,6 +3,7 @@
 #include "core/Error.h"
 
 #include <algorithm>
+#include <limits>
 
 namespace handvdb {
 
@@ -37,6 +38,7 @@ namespace {
 // sparser points weigh farther.
 struct KindParameters {
     double palmarMm, dorsalMm, spacingMm, bridgeMm, weightMm, normalSmoothingMm;
+    double maxFitSmoothingMm3 = std::numeric_limits<double>::infinity();
 };
 KindParameters parametersOf(SkinRegionKind kind) {
     switch (kind) {
@@ -53,7 +55,7 @@ KindParameters parametersOf(SkinRegionKind kind) {
     case SkinRegionKind::Hypothenar:
         return {3.0, 2.5, 5.0, 16.0, 14.0, 5.0};
     case SkinRegionKind::Wrist:
-        return {3.5, 2.5, 5.0, 16.0, 14.0, 12.0};
+        return {3.5, 2.5, 5.0, 16.0, 14.0, 12.0, 50.0};
     }
     return {3.0, 2.0, 5.0, 16.0, 14.0, 5.0};
 }
@@ -161,6 +163,10 @@ int skinBlendGroup(const Rig& rig, const SkinRegion& region) {
 
 double skinNormalSmoothingMm(SkinRegionKind kind) {
     return parametersOf(kind).normalSmoothingMm;
+}
+
+double skinMaxFitSmoothingMm3(SkinRegionKind kind) {
+    return parametersOf(kind).maxFitSmoothingMm3;
 }
 
 double skinBridgeRadiusMm(SkinRegionKind kind) {

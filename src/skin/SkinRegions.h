@@ -47,6 +47,14 @@ double skinPointSpacingMm(SkinRegionKind kind);
 /// separately, joined at both ends: a handle; 12-20 mm remove it, 8 and 10 mm do not).
 double skinNormalSmoothingMm(SkinRegionKind kind);
 
+/// @brief Cap (mm^3) on the smoothing of the region's fit (Hrbf::fit's maxSmoothingMm3): the
+/// skin's smoothing is given in the solver's normalised units, which act as that value times the
+/// cube of the region's size, so the wrist region (built-in 39 mm RMS radius, MyoHand's forearm
+/// 99 mm) was smoothed 60-1000 times more than a fingertip and missed half its points by more than
+/// half a millimetre. 50 mm^3 on the wrist (about a proximal phalanx's); no cap elsewhere (capping
+/// the metacarpals too made the index and middle fingers touch at rest, a handle at 0.5 mm).
+double skinMaxFitSmoothingMm3(SkinRegionKind kind);
+
 /// @brief The skin bridges grooves of the internal structure narrower than about twice this
 /// (mm): soft tissue fills the gaps between tendons, muscles and bones, widest in the palm.
 double skinBridgeRadiusMm(SkinRegionKind kind);
