@@ -272,13 +272,13 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
               << " of them inside it) by more than half a voxel\n";
     // Most points: the blend of neighbouring regions and the light smoothing move the surface
     // off a few (docs/skin.md, known limits). The skin itself misses many more: where two blend
-    // groups overlap the union keeps the outer surface. Measured 2026-12-18: 77 % built-in, 83 %
-    // MyoHand on the skin within half a voxel since the wrist's fit smoothing is capped in mm^3
-    // (71 % and 55 % before; 75 % and 63 % before the thumb's metacarpal joined the thumb's group,
-    // which removed a handle from each skin).
+    // groups overlap the union keeps the outer surface. Measured 2026-12-18 on the skin within
+    // half a voxel: 87 % built-in, 90 % MyoHand (94 % built-in at 1.5 mm): the wrist's fit
+    // smoothing capped in mm^3 (was 71 % and 55 %), then the neighbours' points interpolated and
+    // fitted across groups wherever a region's weight reaches (77 % and 83 % before that).
     EXPECT_LE(double(offThickness), 0.05 * double(checked))
         << what << ": " << offThickness << " of " << checked << ", worst " << worstThickness;
-    EXPECT_LE(double(offSkin), 0.3 * double(checked))
+    EXPECT_LE(double(offSkin), 0.2 * double(checked))
         << what << ": " << offSkin << " of " << checked << ", worst " << worstSkin;
 }
 

@@ -18,10 +18,13 @@ namespace handvdb {
 namespace {
 
 // Merges points closer than tol to an earlier kept point; normals of merged points are averaged.
+// keptFrom (optional): for each kept point, the index of the input point it was first.
 void mergeDuplicates(const std::vector<Vec3>& points, const std::vector<Vec3>& normals, double tol,
-                     std::vector<Vec3>& keptPoints, std::vector<Vec3>& keptNormals) {
+                     std::vector<Vec3>& keptPoints, std::vector<Vec3>& keptNormals,
+                     std::vector<size_t>* keptFrom = nullptr) {
     keptPoints.clear();
     keptNormals.clear();
+    if (keptFrom) keptFrom->clear();
     const double tol2 = tol * tol;
     for (size_t i = 0; i < points.size(); ++i) {
         size_t k = 0;
@@ -30,6 +33,7 @@ void mergeDuplicates(const std::vector<Vec3>& points, const std::vector<Vec3>& n
         if (k == keptPoints.size()) {
             keptPoints.push_back(points[i]);
             keptNormals.push_back(normals[i]);
+            if (keptFrom) keptFrom->push_back(i);
         } else {
             keptNormals[k] += normals[i];
         }
@@ -43,12 +47,17 @@ void mergeDuplicates(const std::vector<Vec3>& points, const std::vector<Vec3>& n
 } // namespace
 
 Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNormals,
-               double duplicateToleranceMm, double smoothing, double maxSmoothingMm3) {
+               double duplicateToleranceMm, double smoothing, double maxSmoothingMm3,
+               const std::vector<double>& smoothingFactors) {
     if (inCentres.size() != inNormals.size())
         throw Error("HRBF fit: " + std::to_string(inCentres.size()) + " points but " +
                     std::to_string(inNormals.size()) + " normals");
+    if (!smoothingFactors.empty() && smoothingFactors.size() != inCentres.size())
+        throw Error("HRBF fit: " + std::to_string(inCentres.size()) + " points but " +
+                    std::to_string(smoothingFactors.size()) + " smoothing factors");
     std::vector<Vec3> pts, nrm;
-    mergeDuplicates(inCentres, inNormals, duplicateToleranceMm, pts, nrm);
+    std::vector<size_t> keptFrom;
+    mergeDuplicates(inCentres, inNormals, duplicateToleranceMm, pts, nrm, &keptFrom);
     const size_t n = pts.size();
     if (n < 4) throw Error("HRBF fit: needs at least 4 distinct points, got " + std::to_string(n));
 
@@ -99,9 +108,11 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
         rhs.segment<3>(ri + 1) = nrm[i];
         // Regularisation (Carr et al. 2001): the surface may pass near, not through, noisy
         // points and normals, which keeps it free of wrinkles between centres.
-        A(ri, ri) += smoothing;
+        const double pointSmoothing =
+            smoothingFactors.empty() ? smoothing : smoothing * smoothingFactors[keptFrom[i]];
+        A(ri, ri) += pointSmoothing;
         for (int a = 1; a <= 3; ++a)
-            A(ri + a, ri + a) -= smoothing;
+            A(ri + a, ri + a) -= pointSmoothing;
     }
     const Eigen::PartialPivLU<Eigen::MatrixXd> lu(A);
     const Eigen::VectorXd x = lu.solve(rhs);

@@ -35,9 +35,12 @@ class Hrbf {
     /// The system is normalised by the points' RMS radius s, so `smoothing` acts on the fit in
     /// millimetres as smoothing x s^3 mm^3 (the kernel |x|^3): the same value smooths a point set
     /// 100 mm across a thousand times more than one 10 mm across. maxSmoothingMm3 caps that.
+    /// smoothingFactors (empty, or one per centre) scales the smoothing point by point: 0
+    /// interpolates that point exactly, 1 smooths it fully; a merged point keeps the first's.
     static Hrbf fit(const std::vector<Vec3>& centres, const std::vector<Vec3>& normals,
                     double duplicateToleranceMm = 1e-6, double smoothing = 0.0,
-                    double maxSmoothingMm3 = std::numeric_limits<double>::infinity());
+                    double maxSmoothingMm3 = std::numeric_limits<double>::infinity(),
+                    const std::vector<double>& smoothingFactors = {});
 
     /// Builds an HRBF from stored coefficients (as written by the rig file).
     static Hrbf fromCoefficients(std::vector<Vec3> centres, std::vector<double> alpha,

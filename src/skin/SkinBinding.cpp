@@ -3,6 +3,7 @@
 #include "core/Error.h"
 #include "polygonize/MarchingTetrahedra.h"
 #include "skeleton/Pose.h"
+#include "skin/SkinField.h"
 #include "skin/SkinPoints.h"
 #include "skin/SkinRegions.h"
 #include "volume/NarrowBandSampler.h"
@@ -80,7 +81,7 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
     struct Candidate {
         int bone = -1;
         uint32_t region = 0;
-        Vec3 moved = Vec3::Zero();
+        Vec3 moved = Vec3::Zero(), normal = Vec3::Zero();
         bool kept = false;
     };
     std::vector<Candidate> cands(candidates.size());
@@ -104,10 +105,11 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
             placeSkinPoint(layout.regions[c.region], c.bone, posBone, world, restInternal, digits);
         c.kept = placed.kept;
         c.moved = placed.positionMm;
+        c.normal = placed.normal;
     });
 
     // Per region: exposed candidates spread at the region's spacing.
-    std::vector<std::vector<Vec3>> ownMoved(layout.regions.size());
+    std::vector<std::vector<Vec3>> ownMoved(layout.regions.size()), ownNormals(layout.regions.size());
     for (uint32_t r = 0; r < layout.regions.size(); ++r) {
         std::vector<size_t> idx;
         std::vector<Vec3> moved;
@@ -122,24 +124,36 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
             cp.posBoneMm = world[size_t(c.bone)].inverse() * candidates[idx[k]];
             layout.points.push_back(cp);
             ownMoved[r].push_back(c.moved);
+            ownNormals[r].push_back(c.normal);
         }
     }
-    // Overlap: neighbours' points near each region's own (rest pose, moved positions).
+    // Overlap (rest pose, moved positions): a neighbour's points within R of the region's own,
+    // and, when the neighbour is in another blend group, wherever the region's weight reaches
+    // (up to 3 R inward). Groups are joined by a union, which keeps the outer surface: a region
+    // fitted only within R buried the other group's points its weight reached beyond R (95 of
+    // the built-in hand's 1,329 points). Within a group the regions blend instead; reaching as
+    // far there made the skins of neighbouring fingers touch beside the knuckles (handles).
     std::vector<Vec3> movedOf;
     for (uint32_t r = 0; r < layout.regions.size(); ++r)
         movedOf.insert(movedOf.end(), ownMoved[r].begin(), ownMoved[r].end());
     tbb::parallel_for(size_t(0), layout.regions.size(), [&](size_t r) {
         SkinRegion& region = layout.regions[r];
-        const double overlap = skinWeightRadiusMm(region.kind), o2 = overlap * overlap;
+        const double radius = skinWeightRadiusMm(region.kind);
         for (uint32_t i = 0; i < layout.points.size(); ++i) {
             const SkinControlPoint& cp = layout.points[i];
             if (cp.region == r || !skinRegionsAdjacent(rig, region, layout.regions[cp.region]))
                 continue;
-            for (const Vec3& own : ownMoved[r])
-                if ((own - movedOf[i]).squaredNorm() < o2) {
+            const bool sameGroup =
+                skinBlendGroup(rig, region) == skinBlendGroup(rig, layout.regions[cp.region]);
+            const double inward = sameGroup ? 1.0 : skinMaxInwardReach();
+            for (size_t k = 0; k < ownMoved[r].size(); ++k) {
+                const Vec3 d = movedOf[i] - ownMoved[r][k];
+                const double reach = skinSupportRadiusMm(d, ownNormals[r][k], radius, inward);
+                if (d.squaredNorm() < reach * reach) {
                     region.overlapPoints.push_back(i);
                     break;
                 }
+            }
         }
     });
     return layout;

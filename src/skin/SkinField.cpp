@@ -69,6 +69,15 @@ SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
     worldBounds_ = ownBox_.dilated(kInwardReach * radiusMm_).transformed(worldFromRegion);
 }
 
+double skinSupportRadiusMm(const Vec3& d, const Vec3& normal, double radiusMm, double inward) {
+    const double depth = std::clamp(-d.dot(normal) / radiusMm, 0.0, 1.0);
+    return radiusMm * (1.0 + (inward - 1.0) * depth * depth * (3.0 - 2.0 * depth));
+}
+
+double skinMaxInwardReach() {
+    return kInwardReach;
+}
+
 double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
     const Vec3 q = regionFromWorld_ * pWorld;
     // No point's support reaches farther than inward R.
@@ -82,9 +91,7 @@ double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
         if (d2 >= maxRadius2) continue;
         // The support reaches R outward and up to kInwardReach R inward, growing smoothly with
         // depth below the point's tangent plane, so that the hand's inside keeps weight.
-        const double depth = std::clamp(-d.dot(ownNormals_[k]) / radiusMm_, 0.0, 1.0);
-        const double radius =
-            radiusMm_ * (1.0 + (inward - 1.0) * depth * depth * (3.0 - 2.0 * depth));
+        const double radius = skinSupportRadiusMm(d, ownNormals_[k], radiusMm_, inward);
         const double x = 1.0 - d2 / (radius * radius);
         if (x > 0) w += x * x * x;
     }
@@ -218,15 +225,20 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         e.normals = smoothedNormals(e.points, e.normals, skinNormalSmoothingMm(region.kind));
         if (cache) {
             const SkinFitCache::Entry* old = cache->find(r);
-            if (old && old->points == e.points && old->normals == e.normals) {
+            if (old && old->ownCount == e.ownCount && old->points == e.points &&
+                old->normals == e.normals) {
                 e.hrbf = old->hrbf;
                 return;
             }
         }
+        // Own points are approximated, the neighbours' interpolated: where two regions overlap
+        // both surfaces then pass through the points of each, and neither buries the other's.
+        std::vector<double> smoothingFactors(e.points.size(), 0.0);
+        std::fill(smoothingFactors.begin(), smoothingFactors.begin() + long(e.ownCount), 1.0);
         try {
             e.hrbf = std::make_shared<const Hrbf>(
                 Hrbf::fit(e.points, e.normals, kDuplicateMm, kFitSmoothing,
-                          skinMaxFitSmoothingMm3(region.kind)));
+                          skinMaxFitSmoothingMm3(region.kind), smoothingFactors));
             solved[r] = 1;
         } catch (const Error&) {
             e.hrbf.reset(); // singular: the neighbours and the minimum layer cover it

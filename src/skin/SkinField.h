@@ -15,6 +15,14 @@
 
 namespace handvdb {
 
+/// @brief How far (mm) a control point's weight reaches toward offset d from it (any frame, mm),
+/// given its outward unit normal: radiusMm outward and along its tangent plane, growing smoothly
+/// to inward x radiusMm with depth below that plane (inward: 1 up to skinMaxInwardReach()).
+double skinSupportRadiusMm(const Vec3& d, const Vec3& normal, double radiusMm, double inward);
+
+/// @brief The largest `inward` of skinSupportRadiusMm: the reach at the organs' surface.
+double skinMaxInwardReach();
+
 /// @brief One region's fitted HRBF, placed in the world by its bone, with the weight by which it
 /// takes part in the skin: w(p) = sum over the region's own control points c of
 /// (1 - |p - c|^2 / R_c(p)^2)^3 (zero beyond R_c), smooth, large near the region's own points and
