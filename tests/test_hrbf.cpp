@@ -68,6 +68,35 @@ TEST(Hrbf, SmoothingCapBoundsTheSmoothingOfLargePointSets) {
     EXPECT_LT(capped, 0.5 * large) << "uncapped " << large << " mm, capped " << capped << " mm";
 }
 
+// Per-point smoothing factors: a point with factor 0 is interpolated exactly while the others
+// are approximated (the skin interpolates its neighbours' points, docs/skin.md).
+TEST(Hrbf, SmoothingFactorZeroInterpolatesThatPoint) {
+    std::vector<Vec3> p, n;
+    ellipsoidPoints(Vec3(20, 10, 6), 150, p, n);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> noise(-0.5, 0.5);
+    for (Vec3& x : p)
+        x += Vec3(noise(rng), noise(rng), noise(rng));
+    std::vector<double> factors(p.size(), 1.0);
+    for (size_t i = 0; i < p.size(); i += 3)
+        factors[i] = 0.0;
+    const Hrbf smoothed = Hrbf::fit(p, n, 1e-6, 0.01);
+    const Hrbf mixed = Hrbf::fit(p, n, 1e-6, 0.01, std::numeric_limits<double>::infinity(), factors);
+    double missSmoothed = 0, missFree = 0;
+    for (size_t i = 0; i < p.size(); ++i) {
+        if (factors[i] == 0.0) {
+            EXPECT_NEAR(mixed.value(p[i]), 0.0, 1e-6) << "point " << i;
+            missSmoothed += std::abs(smoothed.value(p[i]));
+        } else {
+            missFree += std::abs(mixed.value(p[i]));
+        }
+    }
+    // The smoothing did move the surface off these points, and still moves it off the others.
+    EXPECT_GT(missSmoothed / 50.0, 0.05);
+    EXPECT_GT(missFree / 100.0, 0.05);
+    EXPECT_THROW(Hrbf::fit(p, n, 1e-6, 0.01, 1.0, {1.0, 0.0}), Error);
+}
+
 TEST(Hrbf, ReproducesSphere) {
     std::vector<Vec3> p, n;
     const double radius = 10.0;
