@@ -29,8 +29,9 @@ double skinMaxInwardReach();
 /// zero far from them outside the hand. R_c is R outward and grows smoothly to 3 R with depth
 /// below c's tangent plane, so that the middle of the palm still has weight (and the region's
 /// HRBF, negative there, says "inside"). The HRBF also interpolates the neighbours' points within
-/// R, so wherever its weight is not zero it was fitted there. value(p) = f(q)/|grad f(q)| with q =
-/// regionFromWorld p; for finger and thumb regions at least the digit's contact value (see
+/// R, and another blend group's wherever R_c reaches (SkinBinding), so that it does not bury
+/// them under the union; a neighbour of its own digit only within R. value(p) = f(q)/|grad f(q)|
+/// with q = regionFromWorld p; for finger and thumb regions at least the digit's contact value (see
 /// digitContactValue), so that their skin stops at the mid-surface to the other digits.
 class SkinRegionField {
   public:

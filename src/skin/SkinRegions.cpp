@@ -31,11 +31,11 @@ namespace {
 
 // Per kind of region: skin plus subcutaneous tissue over the internal structure (bones and the
 // tendons and muscles on them), palmar and dorsal, mm; control point spacing; bridge radius;
-// weight radius; normal smoothing radius (mm). Palmar pulp is much thicker than the dorsal skin
-// (Murai 1997: fingertip palmar soft tissue ~56 % of its volume, dorsal ~26 %, bone 18 %), and the
-// totals put the finger and palm thicknesses near MyoHand's contact capsules (docs/skin.md). Points
-// are closer on the fingers, whose surface bends more; the palm bridges wider grooves and its
-// sparser points weigh farther.
+// weight radius; normal smoothing radius (mm); cap on the fit's smoothing (mm^3, wrist only).
+// Palmar pulp is much thicker than the dorsal skin (Murai 1997: fingertip palmar soft tissue
+// ~56 % of its volume, dorsal ~26 %, bone 18 %), and the totals put the finger and palm
+// thicknesses near MyoHand's contact capsules (docs/skin.md). Points are closer on the fingers,
+// whose surface bends more; the palm bridges wider grooves and its sparser points weigh farther.
 struct KindParameters {
     double palmarMm, dorsalMm, spacingMm, bridgeMm, weightMm, normalSmoothingMm;
     double maxFitSmoothingMm3 = std::numeric_limits<double>::infinity();
