@@ -81,7 +81,8 @@ TEST(Hrbf, SmoothingFactorZeroInterpolatesThatPoint) {
     for (size_t i = 0; i < p.size(); i += 3)
         factors[i] = 0.0;
     const Hrbf smoothed = Hrbf::fit(p, n, 1e-6, 0.01);
-    const Hrbf mixed = Hrbf::fit(p, n, 1e-6, 0.01, std::numeric_limits<double>::infinity(), factors);
+    const Hrbf mixed =
+        Hrbf::fit(p, n, 1e-6, 0.01, std::numeric_limits<double>::infinity(), factors);
     double missSmoothed = 0, missFree = 0;
     for (size_t i = 0; i < p.size(); ++i) {
         if (factors[i] == 0.0) {
@@ -230,6 +231,37 @@ TEST(Hrbf, SinglePrecisionAgreesWithDoubleAndIsExactNearTheSurface) {
         }
     }
     EXPECT_GT(nearSurface, 0u);
+}
+
+TEST(Hrbf, VectorDoubleKernelMatchesTheScalarLoop) {
+    // Both are double precision and differ only in the order of the sums: they must agree to
+    // rounding, on a well-conditioned fit and on one with large, cancelling coefficients, at
+    // centres (r = 0), near them, and far away. Sizes not a multiple of 4 exercise the padding.
+    std::vector<Vec3> p, n;
+    ellipsoidPoints(Vec3(20, 8, 6), 203, p, n);
+    std::vector<Vec3> pi, ni;
+    for (int i = 0; i < 11; ++i)
+        for (int j = 0; j < 11; ++j) {
+            pi.emplace_back(i * 5.0, j * 5.0, 1e-3 * ((i + j) % 2));
+            ni.push_back(Vec3(0.02 * ((i % 3) - 1), 0.02 * ((j % 3) - 1), 1.0).normalized());
+        }
+    for (const Hrbf& h : {Hrbf::fit(p, n), Hrbf::fit(pi, ni)}) {
+        std::vector<Vec3> queries = h.centres();
+        std::mt19937 rng(3);
+        std::uniform_real_distribution<double> u(-60.0, 60.0);
+        for (int i = 0; i < 2000; ++i)
+            queries.emplace_back(u(rng), u(rng), u(rng));
+        for (const Vec3& x : queries) {
+            Vec3 gv, gr;
+            const double fv = h.valueAndGradientDouble(x, gv);
+            const double fr = h.valueAndGradientReference(x, gr);
+            // Rounding only (measured: below 1e-11 mm at values up to 60 mm).
+            const double tolerance = 1e-9 * (1.0 + std::abs(fr));
+            ASSERT_NEAR(fv, fr, tolerance) << x.transpose();
+            ASSERT_NEAR((gv - gr).norm(), 0.0, tolerance) << x.transpose();
+            EXPECT_NEAR(h.value(x), h.valueAndGradient(x, gv), 1e-12 + 1e-9 * std::abs(fr));
+        }
+    }
 }
 
 TEST(Hrbf, IllConditionedFitKeepsDoublePrecision) {

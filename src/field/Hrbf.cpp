@@ -128,7 +128,7 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
     }
     h.a_ = x.segment<3>(Eigen::Index(4 * n));
     h.b_ = x(Eigen::Index(4 * n + 3));
-    h.packForSinglePrecision();
+    h.pack();
     return h;
 }
 
@@ -146,13 +146,15 @@ Hrbf Hrbf::fromCoefficients(std::vector<Vec3> centres, std::vector<double> alpha
     h.b_ = b;
     h.shift_ = shift;
     h.scale_ = scale;
-    h.packForSinglePrecision();
+    h.pack();
     return h;
 }
 
 namespace {
 constexpr size_t kBlock = 8;                // centres per SIMD block
 constexpr size_t kBlockFloats = 7 * kBlock; // x y z alpha beta(x y z)
+constexpr size_t kBlockDouble = 4;          // centres per SIMD block in double precision
+constexpr size_t kBlockDoubles = 7 * kBlockDouble;
 // Single precision must agree with double within this (mm) at the probes: below the fits' own
 // error (0.05-0.2 mm) and 1/50 of a 0.5 mm voxel.
 constexpr double kSinglePrecisionToleranceMm = 0.01;
@@ -162,19 +164,34 @@ constexpr double kSinglePrecisionToleranceMm = 0.01;
 constexpr double kDoublePrecisionBandMm = 0.05;
 } // namespace
 
-void Hrbf::packForSinglePrecision() {
+void Hrbf::pack() {
     packed_.clear();
+    packedDouble_.clear();
 #ifdef HANDVDB_HRBF_AVX2
     const size_t n = centres_.size();
     if (n == 0) return;
+    auto coefficient = [&](size_t k, int a) {
+        switch (a) {
+        case 0:
+        case 1:
+        case 2:
+            return centres_[k][a];
+        case 3:
+            return alpha_[k];
+        default:
+            return beta_[k][a - 4];
+        }
+    };
+    std::vector<double> packedDouble(((n + kBlockDouble - 1) / kBlockDouble) * kBlockDoubles, 0.0);
     std::vector<float> packed(((n + kBlock - 1) / kBlock) * kBlockFloats, 0.0f);
-    for (size_t k = 0; k < n; ++k) {
-        float* block = &packed[(k / kBlock) * kBlockFloats + k % kBlock];
-        const double values[7] = {centres_[k].x(), centres_[k].y(), centres_[k].z(), alpha_[k],
-                                  beta_[k].x(),    beta_[k].y(),    beta_[k].z()};
-        for (int a = 0; a < 7; ++a)
-            block[a * kBlock] = float(values[a]);
-    }
+    for (size_t k = 0; k < n; ++k)
+        for (int a = 0; a < 7; ++a) {
+            packedDouble[(k / kBlockDouble) * kBlockDoubles + a * kBlockDouble + k % kBlockDouble] =
+                coefficient(k, a);
+            packed[(k / kBlock) * kBlockFloats + a * kBlock + k % kBlock] =
+                float(coefficient(k, a));
+        }
+    packedDouble_.swap(packedDouble);
     packed_.swap(packed);
     // Probe both precisions near the surface and out to 16 mm along the normals (where the
     // skin still reads the bones); large coefficients cancel badly in float.
@@ -257,6 +274,51 @@ double Hrbf::valueAndGradient(const Vec3& p, Vec3& gradientOut) const {
 }
 
 double Hrbf::valueAndGradientDouble(const Vec3& p, Vec3& gradientOut) const {
+#ifdef HANDVDB_HRBF_AVX2
+    if (!packedDouble_.empty()) {
+        // The float kernel's loop in double, four centres at a time; r from an exact square
+        // root (a hardware estimate would need three Newton steps to reach double precision).
+        const Vec3 q = (p - shift_) / scale_;
+        const __m256d qx = _mm256_set1_pd(q.x()), qy = _mm256_set1_pd(q.y()),
+                      qz = _mm256_set1_pd(q.z());
+        const __m256d tiny = _mm256_set1_pd(1e-300), one = _mm256_set1_pd(1.0),
+                      three = _mm256_set1_pd(3.0);
+        __m256d f = _mm256_setzero_pd(), gx = f, gy = f, gz = f;
+        for (size_t b = 0; b < packedDouble_.size(); b += kBlockDoubles) {
+            const double* block = &packedDouble_[b];
+            const __m256d dx = _mm256_sub_pd(qx, _mm256_loadu_pd(block));
+            const __m256d dy = _mm256_sub_pd(qy, _mm256_loadu_pd(block + kBlockDouble));
+            const __m256d dz = _mm256_sub_pd(qz, _mm256_loadu_pd(block + 2 * kBlockDouble));
+            const __m256d alpha = _mm256_loadu_pd(block + 3 * kBlockDouble);
+            const __m256d bx = _mm256_loadu_pd(block + 4 * kBlockDouble);
+            const __m256d by = _mm256_loadu_pd(block + 5 * kBlockDouble);
+            const __m256d bz = _mm256_loadu_pd(block + 6 * kBlockDouble);
+            const __m256d r2 =
+                _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dx, dx)));
+            // At a centre d = 0, so every term is zero; r2 is kept off zero so 1/r is finite.
+            const __m256d r = _mm256_sqrt_pd(_mm256_max_pd(r2, tiny));
+            const __m256d invR = _mm256_div_pd(one, r);
+            const __m256d bd =
+                _mm256_fmadd_pd(bz, dz, _mm256_fmadd_pd(by, dy, _mm256_mul_pd(bx, dx)));
+            f = _mm256_fmadd_pd(r, _mm256_fmsub_pd(alpha, r2, _mm256_mul_pd(three, bd)), f);
+            const __m256d s = _mm256_fmsub_pd(alpha, r, _mm256_mul_pd(bd, invR));
+            gx = _mm256_fmadd_pd(s, dx, _mm256_fnmadd_pd(r, bx, gx));
+            gy = _mm256_fmadd_pd(s, dy, _mm256_fnmadd_pd(r, by, gy));
+            gz = _mm256_fmadd_pd(s, dz, _mm256_fnmadd_pd(r, bz, gz));
+        }
+        auto sum = [](__m256d v) {
+            alignas(32) double lanes[4];
+            _mm256_store_pd(lanes, v);
+            return (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+        };
+        gradientOut = a_ + 3.0 * Vec3(sum(gx), sum(gy), sum(gz));
+        return (a_.dot(q) + b_ + sum(f)) * scale_;
+    }
+#endif
+    return valueAndGradientReference(p, gradientOut);
+}
+
+double Hrbf::valueAndGradientReference(const Vec3& p, Vec3& gradientOut) const {
     const Vec3 q = (p - shift_) / scale_;
     double f = a_.dot(q) + b_;
     Vec3 g = a_;
@@ -278,6 +340,10 @@ double Hrbf::value(const Vec3& p) const {
         Vec3 g;
         const double f = valueAndGradientSingle(p, g); // the gradient costs little more
         if (std::abs(f) >= kDoublePrecisionBandMm) return f;
+    }
+    if (!packedDouble_.empty()) {
+        Vec3 g;
+        return valueAndGradientDouble(p, g);
     }
     const Vec3 q = (p - shift_) / scale_;
     double f = a_.dot(q) + b_;

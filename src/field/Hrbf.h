@@ -14,7 +14,8 @@
 /// (within 0.01 mm; within 0.05 mm of the surface it switches to double, so the zero set is exact):
 /// after a fit (or loading coefficients) both precisions are compared at probe points around the
 /// centres, and an HRBF whose coefficients are too large for float (ill-conditioned fits, e.g.
-/// an open-ended forearm bone) keeps the double-precision loop.
+/// an open-ended forearm bone, or skin regions that interpolate many points) evaluates in double
+/// precision, four centres at a time (AVX2). Without AVX2 both are a scalar double loop.
 
 #include "core/Types.h"
 
@@ -54,8 +55,12 @@ class Hrbf {
 
     /// True when value() and valueAndGradient() use the single-precision kernel.
     bool singlePrecision() const { return !packed_.empty(); }
-    /// The double-precision loop whatever singlePrecision() says (reference and fitting).
+    /// Double precision whatever singlePrecision() says (the fits, the zero set, and HRBFs whose
+    /// coefficients are too large for float). AVX2, four centres at a time, when built for it.
     double valueAndGradientDouble(const Vec3& p, Vec3& gradientOut) const;
+    /// The plain scalar double-precision loop, one centre at a time: the reference the vector
+    /// kernels are tested and benchmarked against.
+    double valueAndGradientReference(const Vec3& p, Vec3& gradientOut) const;
 
     size_t size() const { return centres_.size(); }
     bool empty() const { return centres_.empty(); }
@@ -81,10 +86,12 @@ class Hrbf {
     Vec3 shift_ = Vec3::Zero();
     double scale_ = 1.0;
 
-    // Single precision, in blocks of 8 centres: x[8] y[8] z[8] alpha[8] beta x[8] y[8] z[8]
-    // (padding centres have zero coefficients). Empty: evaluate in double.
+    // The coefficients in blocks of 8 (float) or 4 (double) centres, structure of arrays:
+    // x[] y[] z[] alpha[] beta x[] y[] z[] (padding centres have zero coefficients).
+    // packed_ empty: float is not accurate enough for this HRBF, evaluate in double.
     std::vector<float> packed_;
-    void packForSinglePrecision();
+    std::vector<double> packedDouble_;
+    void pack();
     double valueAndGradientSingle(const Vec3& p, Vec3& gradientOut) const;
 };
 

@@ -153,7 +153,7 @@ bench::Registration hrbfEvalReg("hrbf_eval", [](const bench::Options& opt, nlohm
         const std::vector<Vec3> q = queryPoints(m);
         const int repeats = opt.quick ? 1 : 5;
         double sink = 0;
-        double sValue, sBoth, sDouble, sParallel;
+        double sValue, sBoth, sDouble, sReference, sParallel;
         {
             const tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
             sDouble = bench::bestSeconds(
@@ -161,6 +161,14 @@ bench::Registration hrbfEvalReg("hrbf_eval", [](const bench::Options& opt, nlohm
                     for (const Vec3& p : q) {
                         Vec3 g;
                         sink += h.valueAndGradientDouble(p, g) + g.x();
+                    }
+                },
+                repeats);
+            sReference = bench::bestSeconds(
+                [&] {
+                    for (const Vec3& p : q) {
+                        Vec3 g;
+                        sink += h.valueAndGradientReference(p, g) + g.x();
                     }
                 },
                 repeats);
@@ -187,15 +195,16 @@ bench::Registration hrbfEvalReg("hrbf_eval", [](const bench::Options& opt, nlohm
             repeats);
         const double visits = double(m) * double(h.size());
         const double nsValue = sValue / visits * 1e9, nsBoth = sBoth / visits * 1e9;
-        const double nsDouble = sDouble / visits * 1e9;
+        const double nsDouble = sDouble / visits * 1e9, nsReference = sReference / visits * 1e9;
         const double singlePeak = peakSingleGflopsPerCore();
         const double nsParallelPerCore = sParallel * threadCount() / visits * 1e9;
         rows.push_back({{"centres", h.size()},
                         {"evaluations", m},
                         {"single_precision_kernel", h.singlePrecision()},
-                        {"double_loop_value_and_gradient_ns_per_centre", nsDouble},
-                        {"double_loop_fraction_of_double_peak",
+                        {"double_kernel_value_and_gradient_ns_per_centre", nsDouble},
+                        {"double_kernel_fraction_of_double_peak",
                          peak > 0 ? kFlopsPerCentreValueAndGradient / nsDouble / peak : 0.0},
+                        {"scalar_reference_value_and_gradient_ns_per_centre", nsReference},
                         {"single_thread_value_and_gradient_fraction_of_single_peak",
                          singlePeak > 0 ? kFlopsPerCentreSingle / nsBoth / singlePeak : 0.0},
                         {"single_thread_value_ns_per_centre", nsValue},
