@@ -1,5 +1,6 @@
 #include "TestUtil.h"
 
+#include "core/Fingerprint.h"
 #include "field/Hrbf.h"
 #include "io/SkeletonObj.h"
 #include "organs/BoneField.h"
@@ -29,6 +30,7 @@ class SpherePrimitive : public FieldPrimitive {
         return b.dilated(r_ + 5);
     }
     double value(const Vec3& p) const override { return (p - c_).norm() - r_; }
+    uint64_t fingerprint() const override { return Fingerprint().add(c_).add(r_).value(); }
 
   private:
     Vec3 c_;
@@ -201,7 +203,8 @@ TEST(NarrowBand, BonePrimitiveIsContinuousAndIndependentOfItsMargin) {
     const HrbfBonePrimitive narrow(&bone.hrbf, bone.box, Rigid::Identity(), 4.0);
     const HrbfBonePrimitive wide(&bone.hrbf, bone.box, Rigid::Identity(), 20.0);
     const double edge = bone.box.hi.x() + HrbfBonePrimitive::kHrbfTrustMarginMm;
-    for (const Vec3& dir : {Vec3(1, 0, 0), Vec3(1, 1, 0).normalized(), Vec3(1, 1, 1).normalized()}) {
+    for (const Vec3& dir :
+         {Vec3(1, 0, 0), Vec3(1, 1, 0).normalized(), Vec3(1, 1, 1).normalized()}) {
         for (double r = 0; r < 30; r += 0.25) {
             const Vec3 q = r * dir;
             if (narrow.bounds().contains(q)) {
@@ -215,6 +218,98 @@ TEST(NarrowBand, BonePrimitiveIsContinuousAndIndependentOfItsMargin) {
     // Beyond it: about the distance to the sphere (radius 8), and never inside.
     EXPECT_NEAR(wide.value(Vec3(25, 0, 0)), 17.0, 1.0);
     EXPECT_GT(wide.value(Vec3(15, 15, 15)), 0.0);
+}
+
+namespace {
+
+double boxVolume(const Aabb& b) {
+    return b.empty() ? 0.0 : (b.hi - b.lo).prod();
+}
+
+Aabb intersection(const Aabb& a, const Aabb& b) {
+    Aabb c{a.lo.cwiseMax(b.lo), a.hi.cwiseMin(b.hi)};
+    return (c.lo.array() <= c.hi.array()).all() ? c : Aabb{};
+}
+
+// Voxel for voxel: the same active voxels with the same values, and the same inactive values.
+size_t differingValues(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b) {
+    size_t differ = a.activeVoxelCount() != b.activeVoxelCount();
+    auto bAcc = b.getConstAccessor();
+    for (auto it = a.cbeginValueAll(); it; ++it)
+        differ +=
+            bAcc.getValue(it.getCoord()) != *it || bAcc.isValueOn(it.getCoord()) != it.isValueOn();
+    return differ;
+}
+
+} // namespace
+
+TEST(NarrowBand, BoxDifferenceCoversExactlyWhatIsOutside) {
+    const Aabb a{Vec3(0, 0, 0), Vec3(10, 6, 4)};
+    for (const Aabb& b :
+         {Aabb{Vec3(2, 1, -1), Vec3(5, 9, 2)}, Aabb{Vec3(-3, -3, -3), Vec3(20, 20, 20)},
+          Aabb{Vec3(20, 0, 0), Vec3(30, 6, 4)}, Aabb{Vec3(3, 2, 1), Vec3(4, 3, 2)}}) {
+        std::vector<Aabb> pieces;
+        appendBoxDifference(a, b, pieces);
+        EXPECT_LE(pieces.size(), 6u);
+        double volume = 0;
+        for (size_t i = 0; i < pieces.size(); ++i) {
+            volume += boxVolume(pieces[i]);
+            EXPECT_NEAR(boxVolume(intersection(pieces[i], b)), 0.0, 1e-9); // outside b
+            EXPECT_NEAR(boxVolume(intersection(pieces[i], a)), boxVolume(pieces[i]), 1e-9);
+            for (size_t j = 0; j < i; ++j) // disjoint
+                EXPECT_NEAR(boxVolume(intersection(pieces[i], pieces[j])), 0.0, 1e-9);
+        }
+        EXPECT_NEAR(volume, boxVolume(a) - boxVolume(intersection(a, b)), 1e-9);
+    }
+}
+
+// An earlier frame's raw values are copied where no primitive changed (three spheres, the middle
+// one moved), and the level set is the same voxel for voxel as a fresh sampling; claiming that
+// nothing changed gives a different one, so the copies are really used.
+TEST(NarrowBand, ReusedValuesGiveTheSameGrid) {
+    auto a = std::make_shared<SpherePrimitive>(Vec3(0, 0, 0), 8.0);
+    auto c = std::make_shared<SpherePrimitive>(Vec3(60, 0, 0), 5.0);
+    const OrganField earlier("bone",
+                             {a, std::make_shared<SpherePrimitive>(Vec3(30, 0, 0), 6.0), c});
+    const OrganField now("bone", {a, std::make_shared<SpherePrimitive>(Vec3(31.5, 1, 0), 6.0), c});
+    const std::vector<Vec3> seeds{Vec3(8, 0, 0), Vec3(36, 0, 0), Vec3(37.5, 1, 0), Vec3(65, 0, 0)};
+    NarrowBandOptions opt;
+    opt.voxelSizeMm = 0.5;
+    opt.keepEvaluated = true;
+    NarrowBandStats before;
+    sampleNarrowBand(earlier, seeds, "bone", opt, &before);
+    ASSERT_TRUE(before.evaluated);
+
+    const std::vector<Aabb> changed = changedBounds(now, earlier);
+    ASSERT_EQ(changed.size(), 2u); // the moved sphere, where it is and where it was
+    EXPECT_TRUE(changedBounds(earlier, earlier).empty());
+
+    NarrowBandReuse reuse{before.evaluated, changed};
+    NarrowBandOptions withReuse = opt;
+    withReuse.reuse = &reuse;
+    NarrowBandStats reused, fresh;
+    const auto gridReused = sampleNarrowBand(now, seeds, "bone", withReuse, &reused);
+    const auto gridFresh = sampleNarrowBand(now, seeds, "bone", opt, &fresh);
+    EXPECT_EQ(differingValues(*gridReused, *gridFresh), 0u);
+    EXPECT_EQ(differingValues(*gridFresh, *gridReused), 0u);
+    EXPECT_EQ(reused.fieldEvaluations + reused.reusedEvaluations, fresh.fieldEvaluations);
+    // The two unchanged spheres hold most of the surface (8^2 + 5^2 against 6^2).
+    EXPECT_GT(reused.reusedEvaluations, fresh.fieldEvaluations / 2);
+    EXPECT_LT(reused.reusedEvaluations, fresh.fieldEvaluations * 9 / 10);
+    EXPECT_EQ(levelSetProblems(*gridReused), "");
+
+    NarrowBandReuse wrong{before.evaluated, {}};
+    NarrowBandOptions withWrongReuse = opt;
+    withWrongReuse.reuse = &wrong;
+    EXPECT_GT(differingValues(*sampleNarrowBand(now, seeds, "bone", withWrongReuse), *gridFresh),
+              100u);
+
+    // At another voxel size the earlier values are not used.
+    NarrowBandOptions coarse = withReuse;
+    coarse.voxelSizeMm = 1.0;
+    NarrowBandStats coarseStats;
+    sampleNarrowBand(now, seeds, "bone", coarse, &coarseStats);
+    EXPECT_EQ(coarseStats.reusedEvaluations, 0u);
 }
 
 TEST(NarrowBand, SameGridWithOneAndTwoThreads) {
@@ -244,7 +339,8 @@ NarrowBandStats expectValidRestBoneGrid(const std::vector<NamedMesh>& bones, dou
                                         double maxEikonalFraction, double minAreaRatio) {
     const Rig rig = buildRig(bones);
     std::vector<Rigid> rest;
-    for (const RigBone& b : rig.bones) rest.push_back(b.worldFromBoneRest());
+    for (const RigBone& b : rig.bones)
+        rest.push_back(b.worldFromBoneRest());
     NarrowBandOptions opt;
     opt.voxelSizeMm = voxelMm;
     NarrowBandStats stats;
@@ -253,7 +349,8 @@ NarrowBandStats expectValidRestBoneGrid(const std::vector<NamedMesh>& bones, dou
     EXPECT_EQ(levelSetProblems(*grid, 8), "");
     EXPECT_LT(double(eikonalViolations(*grid)), maxEikonalFraction * double(stats.activeVoxels));
     double meshAreaSum = 0;
-    for (const NamedMesh& b : bones) meshAreaSum += meshArea(b.mesh);
+    for (const NamedMesh& b : bones)
+        meshAreaSum += meshArea(b.mesh);
     const double area = openvdb::tools::levelSetArea(*grid);
     EXPECT_GT(area, minAreaRatio * meshAreaSum);
     EXPECT_LT(area, 1.02 * meshAreaSum);
@@ -270,9 +367,9 @@ TEST(NarrowBandMyoHand, BoneLevelSetIsValidAndMatchesMeshArea) {
     // Under the sanitizers at 1 mm, with the built-in hand's 1 mm bounds below; the Release
     // suite checks the 0.5 mm bounds.
     const bool coarse = test::sanitizedRun();
-    const NarrowBandStats stats = expectValidRestBoneGrid(
-        readSkeletonObj(dir + "/bones.obj"), coarse ? 1.0 : 0.5, coarse ? 5e-3 : 1e-3,
-        coarse ? 0.85 : 0.90);
+    const NarrowBandStats stats =
+        expectValidRestBoneGrid(readSkeletonObj(dir + "/bones.obj"), coarse ? 1.0 : 0.5,
+                                coarse ? 5e-3 : 1e-3, coarse ? 0.85 : 0.90);
     EXPECT_LT(double(stats.fieldEvaluations), 4.0 * double(stats.activeVoxels));
 }
 

@@ -20,7 +20,6 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 
-
 #include <iostream>
 #include <set>
 
@@ -356,13 +355,14 @@ TEST(Skin, FingersPressedTogetherMeetAtTheMidSurface) {
     EXPECT_LT(restContact, contact);
 }
 
-// Moving only the index finger refits only the regions whose points it moves, and a frame built
-// with the cache is identical to one built from scratch.
+// Moving only the index finger refits only the regions whose points it moves and evaluates the
+// organs' functions only near it; a frame built with the cache is identical to one built from
+// scratch, every organ voxel for voxel.
 TEST(Skin, IncrementalRefitMatchesFullRefit) {
     const Rig& rig = builtinRig();
     FrameOptions options;
     options.voxelSizeMm = test::sanitizedVoxel(1.5, 2.5); // compares two refits: any voxel will do
-    SkinFitCache cache;
+    FrameCache cache;
     const FrameResult first = sampleFrame(rig, restPose(rig), options, &cache);
     EXPECT_EQ(first.skin.refitted, first.skin.regions);
     const Pose wave = animationPose(rig, "index-wave", 3);
@@ -371,15 +371,34 @@ TEST(Skin, IncrementalRefitMatchesFullRefit) {
     EXPECT_EQ(fresh.skin.refitted, fresh.skin.regions);
     EXPECT_GT(cached.skin.refitted, 0u);
     EXPECT_LT(cached.skin.refitted, cached.skin.regions / 2);
-    const auto a = gridNamed(cached, "skin"), b = gridNamed(fresh, "skin");
-    ASSERT_TRUE(a && b);
-    EXPECT_EQ(a->activeVoxelCount(), b->activeVoxelCount());
-    auto bAcc = b->getConstAccessor();
-    size_t differ = 0;
-    for (auto it = a->cbeginValueOn(); it; ++it)
-        differ += bAcc.getValue(it.getCoord()) != *it;
-    EXPECT_EQ(differ, 0u);
+    ASSERT_EQ(cached.grids.size(), fresh.grids.size());
+    for (size_t g = 0; g < fresh.grids.size(); ++g) {
+        const auto a = openvdb::gridPtrCast<openvdb::FloatGrid>(cached.grids[g]);
+        const auto b = openvdb::gridPtrCast<openvdb::FloatGrid>(fresh.grids[g]);
+        ASSERT_TRUE(a && b);
+        EXPECT_EQ(a->getName(), b->getName());
+        EXPECT_EQ(a->activeVoxelCount(), b->activeVoxelCount()) << a->getName();
+        auto bAcc = b->getConstAccessor();
+        size_t differ = 0;
+        for (auto it = a->cbeginValueAll(); it; ++it)
+            differ += bAcc.getValue(it.getCoord()) != *it;
+        EXPECT_EQ(differ, 0u) << a->getName();
+        // Bones, tendons and muscles were evaluated again only near the index finger and the
+        // tendons it pulls. The skin reads the internal organs up to ~20 mm beyond each
+        // primitive's box, and the index's boxes so grown cover the other fingers and the palm:
+        // it copies little (docs/performance.md).
+        const NarrowBandStats& s = cached.organs[g].stats;
+        const size_t all = fresh.organs[g].stats.fieldEvaluations;
+        EXPECT_EQ(s.fieldEvaluations + s.reusedEvaluations, all) << a->getName();
+        if (a->getName() != "skin") {
+            EXPECT_GT(s.reusedEvaluations, all / 3) << a->getName();
+        }
+        std::printf("%-7s evaluated %zu, copied %zu of %zu\n", a->getName().c_str(),
+                    s.fieldEvaluations, s.reusedEvaluations, all);
+    }
     // The same pose again: nothing to solve.
     const FrameResult again = sampleFrame(rig, wave, options, &cache);
     EXPECT_EQ(again.skin.refitted, 0u);
+    for (const OrganSampling& o : again.organs) // all but the sign of a few tiles is copied
+        EXPECT_LT(o.stats.fieldEvaluations, o.stats.reusedEvaluations / 20) << o.organ;
 }

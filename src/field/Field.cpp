@@ -1,7 +1,11 @@
 #include "field/Field.h"
 
+#include "core/Fingerprint.h"
+
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <unordered_map>
 
 namespace handvdb {
 
@@ -230,6 +234,72 @@ Vec3 OrganField::gradient(const Vec3& p) const {
         if (w > 0) return (1.0 - w) * g + w * n.secondPrim->gradient(p);
     }
     return g;
+}
+
+void appendBoxDifference(const Aabb& a, const Aabb& b, std::vector<Aabb>& out) {
+    if (a.empty()) return;
+    Aabb rest = a; // what is left of a after cutting off the slabs outside b, axis by axis
+    for (int axis = 0; axis < 3; ++axis) {
+        if (b.hi[axis] < rest.lo[axis] || b.lo[axis] > rest.hi[axis]) {
+            out.push_back(rest); // no overlap left: the rest of a is outside b
+            return;
+        }
+        if (rest.lo[axis] < b.lo[axis]) {
+            Aabb slab = rest;
+            slab.hi[axis] = b.lo[axis];
+            out.push_back(slab);
+            rest.lo[axis] = b.lo[axis];
+        }
+        if (rest.hi[axis] > b.hi[axis]) {
+            Aabb slab = rest;
+            slab.lo[axis] = b.hi[axis];
+            out.push_back(slab);
+            rest.hi[axis] = b.hi[axis];
+        }
+    }
+}
+
+std::vector<Aabb> changedBounds(const OrganField& now, const OrganField& earlier) {
+    std::vector<Aabb> out;
+    if (now.blendRadiusMm() != earlier.blendRadiusMm()) {
+        const double inf = std::numeric_limits<double>::infinity();
+        out.push_back(Aabb{Vec3::Constant(-inf), Vec3::Constant(inf)});
+        return out;
+    }
+    // A primitive counts with its group: the smooth minimum treats groups differently.
+    auto keyOf = [](const OrganField& organ, size_t i) {
+        const uint64_t fp = organ.primitives()[i]->fingerprint();
+        return fp == 0 ? 0 : Fingerprint().add(fp).add(uint64_t(organ.groupOf(i))).value();
+    };
+    // Primitives of `a` that `b` lacks (as many times as a has them more often than b).
+    auto unmatched = [&](const OrganField& a, const OrganField& b) {
+        std::unordered_map<uint64_t, size_t> count;
+        for (size_t i = 0; i < b.primitives().size(); ++i)
+            if (const uint64_t k = keyOf(b, i)) ++count[k];
+        for (size_t i = 0; i < a.primitives().size(); ++i) {
+            const uint64_t k = keyOf(a, i);
+            if (k == 0) continue;
+            auto it = count.find(k);
+            if (it != count.end() && it->second > 0)
+                --it->second;
+            else
+                out.push_back(a.primitives()[i]->bounds());
+        }
+    };
+    unmatched(now, earlier);
+    unmatched(earlier, now);
+    // Primitives without a fingerprint, paired by index.
+    const size_t n = std::max(now.primitives().size(), earlier.primitives().size());
+    for (size_t i = 0; i < n; ++i) {
+        const bool inNow = i < now.primitives().size() && keyOf(now, i) == 0;
+        const bool inEarlier = i < earlier.primitives().size() && keyOf(earlier, i) == 0;
+        if (inNow && i < earlier.primitives().size() &&
+            now.primitives()[i]->appendChangedBounds(*earlier.primitives()[i], out))
+            continue;
+        if (inNow) out.push_back(now.primitives()[i]->bounds());
+        if (inEarlier) out.push_back(earlier.primitives()[i]->bounds());
+    }
+    return out;
 }
 
 } // namespace handvdb

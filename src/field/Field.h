@@ -34,6 +34,18 @@ class FieldPrimitive {
     /// (an exact or conservative distance, such as a capsule's): OrganField then skips the
     /// primitive wherever a nearer one already decides the minimum.
     virtual bool isDistanceBound() const { return false; }
+    /// Everything value() depends on (core/Fingerprint.h), for reusing samples between frames:
+    /// two primitives with the same fingerprint have the same value everywhere. 0 (the default):
+    /// unknown, equal to nothing.
+    virtual uint64_t fingerprint() const { return 0; }
+    /// For a primitive without a fingerprint that knows its parts (the skin): appends world boxes
+    /// (mm) outside which value() equals earlier.value() bit for bit, and returns true; false when
+    /// it cannot tell (then its bounds and earlier's count as changed).
+    virtual bool appendChangedBounds(const FieldPrimitive& earlier, std::vector<Aabb>& out) const {
+        (void)earlier;
+        (void)out;
+        return false;
+    }
 };
 
 using FieldPrimitivePtr = std::shared_ptr<const FieldPrimitive>;
@@ -82,6 +94,8 @@ class OrganField {
     /// nearest inside the smooth-minimum zone (zero vector when no primitive contains p).
     Vec3 gradient(const Vec3& pWorld) const;
     double blendRadiusMm() const { return blendRadiusMm_; }
+    /// Primitive i's group for the smooth minimum.
+    uint32_t groupOf(size_t i) const { return groups_[i]; }
 
     /// Calls visit(i, v) for every primitive i whose bounds contain p, with v its value at p:
     /// the terms of value()'s minimum, for callers that need them per primitive (the skin splits
@@ -150,5 +164,16 @@ class OrganField {
     int dims_[3] = {0, 0, 0};
     std::vector<uint32_t> cellStart_, cellPrimitives_;
 };
+
+/// @brief World boxes (mm) outside which now.value(p) equals earlier.value(p) bit for bit, for
+/// copying an earlier frame's samples instead of evaluating them again (NarrowBandReuse): the
+/// bounds of every primitive (with its group) that the other organ does not have, by
+/// fingerprint; for primitives without one, what appendChangedBounds says, else their bounds.
+/// Both organs (and whatever their primitives point to) must be alive. Different blend radii:
+/// one infinite box (everything changed).
+std::vector<Aabb> changedBounds(const OrganField& now, const OrganField& earlier);
+
+/// @brief Appends boxes covering a \ b (at most 6; a itself when they do not overlap).
+void appendBoxDifference(const Aabb& a, const Aabb& b, std::vector<Aabb>& out);
 
 } // namespace handvdb

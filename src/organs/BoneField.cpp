@@ -1,5 +1,7 @@
 #include "organs/BoneField.h"
 
+#include "core/Fingerprint.h"
+
 namespace handvdb {
 
 HrbfBonePrimitive::HrbfBonePrimitive(const Hrbf* hrbf, const Aabb& boundsBone,
@@ -7,6 +9,10 @@ HrbfBonePrimitive::HrbfBonePrimitive(const Hrbf* hrbf, const Aabb& boundsBone,
     : hrbf_(hrbf), hrbfBounds_(boundsBone.dilated(kHrbfTrustMarginMm)),
       worldBounds_(boundsBone.dilated(marginMm).transformed(worldFromBone)),
       worldFromBone_(worldFromBone), boneFromWorld_(worldFromBone.inverse()) {}
+
+uint64_t HrbfBonePrimitive::fingerprint() const {
+    return Fingerprint().add(hrbf_).add(hrbfBounds_).add(worldBounds_).add(worldFromBone_).value();
+}
 
 double HrbfBonePrimitive::valueAndGradient(const Vec3& pWorld, Vec3& gradientOut) const {
     const Vec3 q = boneFromWorld_ * pWorld;
@@ -55,7 +61,8 @@ OrganField boneField(const Rig& rig, const std::vector<Rigid>& worldFromBone, do
 std::vector<Vec3> boneSurfacePoints(const Rig& rig, const std::vector<Rigid>& worldFromBone) {
     std::vector<Vec3> pts;
     for (size_t i = 0; i < rig.bones.size(); ++i)
-        for (const Vec3& c : rig.bones[i].hrbf.centres()) pts.push_back(worldFromBone[i] * c);
+        for (const Vec3& c : rig.bones[i].hrbf.centres())
+            pts.push_back(worldFromBone[i] * c);
     return pts;
 }
 

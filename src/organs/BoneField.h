@@ -28,10 +28,12 @@ class HrbfBonePrimitive : public FieldPrimitive {
     /// Value and world gradient in one pass.
     double valueAndGradient(const Vec3& pWorld, Vec3& gradientOut) const;
     const Rigid& worldFromBone() const { return worldFromBone_; }
+    /// The HRBF (by address: the rig's), its trust box, the pose and the margin.
+    uint64_t fingerprint() const override;
 
   private:
     const Hrbf* hrbf_; // owned by the rig, which outlives the field
-    Aabb hrbfBounds_; // bone frame: where the HRBF is evaluated
+    Aabb hrbfBounds_;  // bone frame: where the HRBF is evaluated
     Aabb worldBounds_;
     Rigid worldFromBone_, boneFromWorld_;
 };

@@ -1,5 +1,7 @@
 #include "organs/CurveField.h"
 
+#include "core/Fingerprint.h"
+
 namespace handvdb {
 
 TaperedCapsulePrimitive::TaperedCapsulePrimitive(const Vec3& a, const Vec3& b, double ra, double rb,
@@ -9,6 +11,17 @@ TaperedCapsulePrimitive::TaperedCapsulePrimitive(const Vec3& a, const Vec3& b, d
     surfaceBounds_.expand(b);
     surfaceBounds_ = surfaceBounds_.dilated(std::max(ra, rb));
     bounds_ = surfaceBounds_.dilated(marginMm);
+}
+
+uint64_t TaperedCapsulePrimitive::fingerprint() const {
+    return Fingerprint()
+        .add(a_)
+        .add(ab_)
+        .add(ra_)
+        .add(rb_)
+        .add(bounds_)
+        .add(surfaceBounds_)
+        .value();
 }
 
 double TaperedCapsulePrimitive::value(const Vec3& p) const {

@@ -26,6 +26,7 @@ class TaperedCapsulePrimitive : public FieldPrimitive {
     /// The value is the distance to the ball of radius r(s) around the axis point a(s), and that
     /// ball lies in surfaceBounds(): outside them it is at least their distance.
     bool isDistanceBound() const override { return true; }
+    uint64_t fingerprint() const override;
 
   private:
     Vec3 a_, ab_;

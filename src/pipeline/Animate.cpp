@@ -201,16 +201,15 @@ AnimateReport animate(const Rig& rig, const Animation& animation, const Animatio
     const bool needMeshes = options.meshes || !options.renderViews.empty();
     AnimateReport report;
     ProgressBar bar(plan.frames.count(), options.progress);
-    // Skin regions that only moved rigidly since an earlier frame reuse its fit (same result).
-    SkinFitCache skinCache;
+    // What a frame leaves for the next (skin fits, raw samples): same frames, less work.
+    FrameCache cache;
     for (int i = 0; i < plan.frames.count(); ++i) {
         const int f = plan.frames.first + i;
         const auto t0 = std::chrono::steady_clock::now();
         const std::string vdbPath = (dir / sequenceFileName(options.prefix, f, "vdb")).string();
         try {
             bar.update(i, frameTag(f) + ": sampling");
-            const FrameResult frame =
-                sampleFrame(rig, plan.poses[size_t(i)], frameOptions, &skinCache);
+            const FrameResult frame = sampleFrame(rig, plan.poses[size_t(i)], frameOptions, &cache);
             openvdb::GridPtrVec grids = frame.grids;
             if (report.organs.empty())
                 for (const auto& g : frame.grids)

@@ -44,7 +44,7 @@ double frameMarginMm(const FrameOptions& options) {
 }
 
 FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& options,
-                        SkinFitCache* skinCache) {
+                        FrameCache* cache) {
     if (!(options.voxelSizeMm > 0) || !std::isfinite(options.voxelSizeMm))
         throw Error("--voxel must be a positive number of mm, got " +
                     std::to_string(options.voxelSizeMm));
@@ -66,12 +66,28 @@ FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& op
     nb.voxelSizeMm = options.voxelSizeMm;
     nb.halfWidthVoxels = options.halfWidthVoxels;
     // The skin's time includes placing its points and fitting its regions.
-    const auto organs = organFields(rig, pose, frameMarginMm(options), skinCache, &frame.skin);
+    const auto organs = organFields(rig, pose, frameMarginMm(options),
+                                    cache ? &cache->skinFits : nullptr, &frame.skin);
     for (const auto& [name, field] : organs) {
         const auto t0 = std::chrono::steady_clock::now();
         OrganSampling sampling{name, {}, 0};
+        NarrowBandOptions organOptions = nb;
+        NarrowBandReuse reuse;
+        if (cache) {
+            organOptions.keepEvaluated = true;
+            const auto earlier = cache->organs.find(name);
+            if (earlier != cache->organs.end()) {
+                reuse.evaluated = earlier->second.evaluated;
+                reuse.changedBoundsMm = changedBounds(field, earlier->second.field);
+                organOptions.reuse = &reuse;
+            }
+        }
         frame.grids.push_back(
-            sampleNarrowBand(field, field.surfacePoints(), name, nb, &sampling.stats));
+            sampleNarrowBand(field, field.surfacePoints(), name, organOptions, &sampling.stats));
+        if (cache) {
+            cache->organs[name] = FrameCache::Organ{field, sampling.stats.evaluated};
+            sampling.stats.evaluated.reset(); // the cache holds it; the result need not
+        }
         sampling.seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() +
             (name == "skin" ? frame.skin.placeSeconds + frame.skin.fitSeconds : 0.0);

@@ -10,6 +10,7 @@
 
 #include <openvdb/openvdb.h>
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -42,12 +43,27 @@ double estimateFrameBytes(const Rig& rig, const FrameOptions& options);
 /// (organFields' marginMm): max(4, (half width + 1) x voxel size), so that the band is covered.
 double frameMarginMm(const FrameOptions& options);
 
+/// @brief What a frame of a sequence leaves for the next: the skin's region fits, and each
+/// organ's function with the raw values its sampling evaluated. The next frame solves only the
+/// skin regions that did not move rigidly, and copies the raw values wherever no primitive of the
+/// organ changed (changedBounds) instead of evaluating them again: where one finger moves, only
+/// the voxels near it are evaluated. Frames are the same with or without it, voxel for voxel.
+/// For one rig (the bones' primitives point into it): use a new cache for another rig.
+struct FrameCache {
+    SkinFitCache skinFits;
+    struct Organ {
+        OrganField field;
+        openvdb::FloatGrid::Ptr evaluated;
+    };
+    std::map<std::string, Organ> organs;
+};
+
 /// @brief Samples every organ of the rig in the pose. Refuses (handvdb::Error, before allocating)
-/// voxel sizes whose estimate exceeds the machine's available memory. skinCache (optional, kept
-/// across the frames of a sequence) lets skin regions that moved rigidly skip their solve; the
-/// result is the same with or without it.
+/// voxel sizes whose estimate exceeds the machine's available memory. cache (optional, kept
+/// across the frames of a sequence, see FrameCache) makes the next frames cheaper; the result is
+/// the same with or without it.
 FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& options,
-                        SkinFitCache* skinCache = nullptr);
+                        FrameCache* cache = nullptr);
 
 /// @brief Writes the frame's grids and metadata (units, voxel size, pose) to a .vdb atomically.
 void writeFrameVdb(const FrameResult& frame, const std::string& path, bool halfFloat = false);

@@ -1,6 +1,7 @@
 #include "skin/SkinField.h"
 
 #include "core/Error.h"
+#include "core/Fingerprint.h"
 #include "skin/SkinRegions.h"
 
 #include <tbb/parallel_for.h>
@@ -67,6 +68,15 @@ SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
     for (const Vec3& p : own_)
         ownBox_.expand(p);
     worldBounds_ = ownBox_.dilated(kInwardReach * radiusMm_).transformed(worldFromRegion);
+}
+
+uint64_t SkinRegionField::fingerprint() const {
+    Fingerprint f;
+    f.add(hrbf_.get()).add(regionFromWorld_).add(radiusMm_).add(ownBox_).add(worldBounds_);
+    f.add(uint64_t(chain_)).add(uint64_t(group_)).add(uint64_t(own_.size()));
+    for (size_t k = 0; k < own_.size(); ++k)
+        f.add(own_[k]).add(ownNormals_[k]);
+    return f.value();
 }
 
 double skinSupportRadiusMm(const Vec3& d, const Vec3& normal, double radiusMm, double inward) {
@@ -167,6 +177,38 @@ double SkinPrimitive::value(const Vec3& p) const {
     if (v >= OrganField::kFarOutside) v = fallback;
     v = std::max(v, inner - maxReachMm_);
     return std::min(v, inner - minThicknessMm_);
+}
+
+bool SkinPrimitive::appendChangedBounds(const FieldPrimitive& earlierPrimitive,
+                                        std::vector<Aabb>& out) const {
+    const auto* earlier = dynamic_cast<const SkinPrimitive*>(&earlierPrimitive);
+    if (!earlier || earlier->boneDigits_ != boneDigits_ ||
+        earlier->minThicknessMm_ != minThicknessMm_ || earlier->maxReachMm_ != maxReachMm_ ||
+        earlier->internal_->organs().size() != internal_->organs().size())
+        return false;
+    // value(p) reads the internal organs at p (each within its primitives' bounds) and the
+    // regions whose bounds hold p, summed in the regions' order, which is the rig's: a region
+    // the other frame lacks changes only its own bounds.
+    for (size_t o = 0; o < internal_->organs().size(); ++o) {
+        const std::vector<Aabb> changed =
+            changedBounds(internal_->organs()[o], earlier->internal_->organs()[o]);
+        out.insert(out.end(), changed.begin(), changed.end());
+    }
+    auto unmatchedRegions = [&](const SkinPrimitive& a, const SkinPrimitive& b) {
+        std::vector<uint64_t> theirs;
+        for (const SkinRegionField& r : b.regions_)
+            theirs.push_back(r.fingerprint());
+        std::sort(theirs.begin(), theirs.end());
+        for (const SkinRegionField& r : a.regions_)
+            if (!std::binary_search(theirs.begin(), theirs.end(), r.fingerprint()))
+                out.push_back(r.bounds());
+    };
+    unmatchedRegions(*this, *earlier);
+    unmatchedRegions(*earlier, *this);
+    // Outside its bounds the primitive is not read at all.
+    appendBoxDifference(bounds_, earlier->bounds_, out);
+    appendBoxDifference(earlier->bounds_, bounds_, out);
+    return true;
 }
 
 double skinInternalMarginMm(double bandMarginMm) {

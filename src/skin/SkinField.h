@@ -50,6 +50,8 @@ class SkinRegionField {
     /// The blend group (skinBlendGroup): the digit, the thumb's metacarpal included; 0 for the
     /// palm and wrist.
     int group() const { return group_; }
+    /// Everything weight() and value() depend on (the HRBF by address).
+    uint64_t fingerprint() const;
 
   private:
     std::shared_ptr<const Hrbf> hrbf_;
@@ -82,6 +84,9 @@ class SkinPrimitive : public FieldPrimitive {
                   double minThicknessMm, double maxReachMm, double marginMm);
     Aabb bounds() const override { return bounds_; }
     double value(const Vec3& pWorld) const override;
+    /// Where the internal organs' primitives or the regions differ from earlier's (a
+    /// SkinPrimitive), and where the bounds differ.
+    bool appendChangedBounds(const FieldPrimitive& earlier, std::vector<Aabb>& out) const override;
 
   private:
     std::vector<SkinRegionField> regions_;

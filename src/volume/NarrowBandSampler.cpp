@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 namespace handvdb {
@@ -24,7 +25,8 @@ namespace {
 template <class Visit> void forEachInCube(const Coord& c, Visit visit) {
     for (int dx = -1; dx <= 1; ++dx)
         for (int dy = -1; dy <= 1; ++dy)
-            for (int dz = -1; dz <= 1; ++dz) visit(c.offsetBy(dx, dy, dz));
+            for (int dz = -1; dz <= 1; ++dz)
+                visit(c.offsetBy(dx, dy, dz));
 }
 
 // Renormalised values may leave the band: those voxels become inactive +-background; so do
@@ -115,15 +117,41 @@ std::vector<SteepCrossing> steepCrossings(const openvdb::FloatGrid& evaluated, f
     return all;
 }
 
-
 // The breadth-first flood of sampleNarrowBand: from the seeds over face neighbours, wave by wave,
 // evaluating each wave in parallel. Voxels within the band join `grid`; every voxel evaluated is
 // kept in `evaluated` with the function's value.
 class BandFlood {
   public:
-    BandFlood(const OrganField& field, double voxelMm, float background, openvdb::FloatGrid& grid)
+    BandFlood(const OrganField& field, double voxelMm, float background, openvdb::FloatGrid& grid,
+              const NarrowBandReuse* reuse)
         : field_(field), h_(voxelMm), background_(background), grid_(grid),
-          acc_(grid.getAccessor()), seen_(visited_.getAccessor()), evalAcc_(evaluated_.getAccessor()) {}
+          acc_(grid.getAccessor()), seen_(visited_.getAccessor()),
+          evalAcc_(evaluated_->getAccessor()) {
+        const bool bounded =
+            reuse && std::all_of(reuse->changedBoundsMm.begin(), reuse->changedBoundsMm.end(),
+                                 [](const Aabb& b) {
+                                     return b.empty() || (b.lo.allFinite() && b.hi.allFinite());
+                                 });
+        if (bounded && reuse->evaluated &&
+            std::abs(reuse->evaluated->voxelSize()[0] - voxelMm) <= 1e-12 * voxelMm) {
+            earlier_ = reuse->evaluated;
+            // Voxels whose centre lies in a changed box (closed: a face counts as inside).
+            for (const Aabb& box : reuse->changedBoundsMm) {
+                if (box.empty()) continue;
+                auto index = [&](double mm, bool up) {
+                    const double v = (up ? std::floor(mm / h_) + 1 : std::ceil(mm / h_) - 1);
+                    return int(std::clamp(v, -1e9, 1e9));
+                };
+                const Coord lo(index(box.lo.x(), false), index(box.lo.y(), false),
+                               index(box.lo.z(), false));
+                const Coord hi(index(box.hi.x(), true), index(box.hi.y(), true),
+                               index(box.hi.z(), true));
+                changed_.sparseFill(openvdb::CoordBBox(lo, hi), true);
+            }
+        }
+    }
+    /// The raw values of every voxel evaluated (or copied).
+    openvdb::FloatGrid::Ptr evaluated() const { return evaluated_; }
 
     Coord voxelOf(const Vec3& pMm) const {
         return Coord(int(std::lround(pMm.x() / h_)), int(std::lround(pMm.y() / h_)),
@@ -139,6 +167,7 @@ class BandFlood {
         while (!frontier_.empty()) {
             ++stats.waves;
             stats.fieldEvaluations += evaluateWave();
+            stats.reusedEvaluations = reused_;
             if (!frontier_.empty()) continue;
             // The face-neighbour flood has stopped: add what it cannot reach, then go on from it.
             keepSteepCrossings();
@@ -164,7 +193,7 @@ class BandFlood {
     // then every voxel the flood evaluated outside the band gets its own sign back.
     void fillSigns() {
         openvdb::tools::signedFloodFill(grid_.tree());
-        for (auto it = evaluated_.cbeginValueOn(); it; ++it)
+        for (auto it = evaluated_->cbeginValueOn(); it; ++it)
             if (!acc_.isValueOn(it.getCoord()))
                 acc_.setValueOff(it.getCoord(), *it < 0 ? -background_ : background_);
     }
@@ -191,13 +220,25 @@ class BandFlood {
         std::vector<Coord> wave;
         wave.swap(frontier_);
         values_.resize(wave.size());
+        std::atomic<size_t> copied{0};
         tbb::parallel_for(tbb::blocked_range<size_t>(0, wave.size(), 256),
                           [&](const tbb::blocked_range<size_t>& r) {
+                              size_t copiedHere = 0;
+                              auto earlier = earlier_ ? earlier_->getConstAccessor()
+                                                      : evaluated_->getConstAccessor();
+                              auto changed = changed_.getConstAccessor();
                               for (size_t i = r.begin(); i != r.end(); ++i) {
                                   const Coord& c = wave[i];
+                                  if (earlier_ && !changed.isValueOn(c) &&
+                                      earlier.probeValue(c, values_[i])) {
+                                      ++copiedHere;
+                                      continue;
+                                  }
                                   values_[i] = float(field_.value(Vec3(c.x(), c.y(), c.z()) * h_));
                               }
+                              copied += copiedHere;
                           });
+        reused_ += copied;
         for (size_t i = 0; i < wave.size(); ++i) {
             const Coord& c = wave[i];
             const float v = values_[i];
@@ -210,7 +251,7 @@ class BandFlood {
                 freshOutOfBand_.push_back(c);
             }
         }
-        return wave.size();
+        return wave.size() - copied;
     }
 
     // Sign changes with an end outside the band (the function steeper than a distance) found
@@ -220,7 +261,8 @@ class BandFlood {
         auto freshAcc = freshMask.getAccessor();
         for (const Coord& c : freshOutOfBand_)
             freshAcc.setValueOn(c);
-        for (const SteepCrossing& x : steepCrossings(evaluated_, background_, freshOutOfBand_, freshMask))
+        for (const SteepCrossing& x :
+             steepCrossings(*evaluated_, background_, freshOutOfBand_, freshMask))
             keepCrossing(x.a, x.va, x.b, x.vb);
         freshOutOfBand_.clear();
     }
@@ -232,7 +274,8 @@ class BandFlood {
         const float ta = edge * std::abs(va) / (std::abs(va) + std::abs(vb));
         const float da = std::copysign(std::max(ta, 1e-4f * float(h_)), va);
         const float db = std::copysign(std::max(edge - ta, 1e-4f * float(h_)), vb);
-        for (const auto& [c, d] : {std::pair<Coord, float>(a, da), std::pair<Coord, float>(b, db)}) {
+        for (const auto& [c, d] :
+             {std::pair<Coord, float>(a, da), std::pair<Coord, float>(b, db)}) {
             if (acc_.isValueOn(c)) {
                 if (std::abs(d) < std::abs(acc_.getValue(c))) acc_.setValue(c, d);
                 continue;
@@ -267,8 +310,11 @@ class BandFlood {
     // (not signedFloodFill's guess), and one of them next to a voxel of the other sign holds a
     // piece of surface where the function is steeper than a distance (the skin's blend has such
     // places; distance-like functions do not).
-    openvdb::FloatGrid evaluated_{0.0f};
+    openvdb::FloatGrid::Ptr evaluated_ = openvdb::FloatGrid::create(0.0f);
     openvdb::FloatGrid::Accessor evalAcc_;
+    openvdb::FloatGrid::ConstPtr earlier_; // NarrowBandReuse::evaluated, when usable
+    openvdb::MaskGrid changed_;            // voxels where the function may differ from earlier_'s
+    size_t reused_ = 0;
     openvdb::MaskGrid crossings_; // voxels kept at steep crossings
     std::vector<Coord> frontier_;
     std::vector<Coord> freshOutOfBand_; // evaluated outside the band since the last crossing scan
@@ -335,7 +381,7 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
 
     NarrowBandStats stats;
     {
-        BandFlood flood(field, h, background, *grid);
+        BandFlood flood(field, h, background, *grid, options.reuse);
         flood.seed(seedPointsMm);
         flood.run(stats);
         flood.widenAroundCrossings(std::max(1, int(std::ceil(options.halfWidthVoxels)) - 1));
@@ -347,6 +393,10 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
             for (const Vec3& p : field.onePieceKeepPoints())
                 keep.push_back(flood.voxelOf(p));
             keepLargestPiece(*grid, keep);
+        }
+        if (options.keepEvaluated) {
+            stats.evaluated = flood.evaluated();
+            stats.evaluated->setTransform(grid->transform().copy());
         }
     }
     if (options.renormalize && grid->activeVoxelCount() > 0)

@@ -13,16 +13,31 @@
 
 namespace handvdb {
 
+/// @brief An earlier sampling of the function's previous version (the last frame), whose raw
+/// values are copied instead of evaluated wherever the function cannot have changed: outside
+/// changedBoundsMm (world mm, from changedBounds in field/Field.h). The flood, and so the level
+/// set, is the same as without it, voxel for voxel.
+struct NarrowBandReuse {
+    openvdb::FloatGrid::ConstPtr evaluated; ///< NarrowBandStats::evaluated of that sampling
+    std::vector<Aabb> changedBoundsMm;
+};
+
 struct NarrowBandOptions {
     double voxelSizeMm = 0.5;
     double halfWidthVoxels = 3.0; ///< band on each side; background = halfWidth * voxel size
     bool renormalize = true;      ///< LevelSetTracker::normalize to a true distance
+    const NarrowBandReuse* reuse = nullptr; ///< optional; ignored at another voxel size
+    bool keepEvaluated = false;             ///< return the raw values (NarrowBandStats::evaluated)
 };
 
 struct NarrowBandStats {
-    size_t fieldEvaluations = 0; ///< voxels at which the organ's function was evaluated
-    size_t activeVoxels = 0;     ///< voxels in the final band
-    size_t waves = 0;            ///< flood iterations
+    size_t fieldEvaluations = 0;  ///< voxels at which the organ's function was evaluated
+    size_t reusedEvaluations = 0; ///< voxels whose value was copied from options.reuse instead
+    size_t activeVoxels = 0;      ///< voxels in the final band
+    size_t waves = 0;             ///< flood iterations
+    /// With options.keepEvaluated: every voxel the flood evaluated (or copied), with the
+    /// function's raw value (index space of the level set), for the next frame's reuse.
+    openvdb::FloatGrid::Ptr evaluated;
 };
 
 /// @brief Level set (GRID_LEVEL_SET, negative inside, distances in mm, world = index * voxel

@@ -71,6 +71,55 @@ bench::Registration skinReg("skin", [](const bench::Options& opt, nlohmann::json
         out["myohand"] = benchHand(prepareRig(myo).rig, samples, opt.quick);
     }
 });
+// A whole frame (all organs' level sets) of the index wave, from scratch and after the previous
+// frame with its FrameCache (skin fits and raw samples reused where nothing changed); issue 9's
+// incremental target is 25 % of a full frame.
+nlohmann::json frameIncremental(const Rig& rig, const std::string& samplesDir, bool quick) {
+    const Animation wave = readAnimationFile(rig, samplesDir + "/index-wave.json");
+    const Pose previous = poseAtFrame(rig, wave, 2), pose = poseAtFrame(rig, wave, 3);
+    nlohmann::json out;
+    for (double voxel : quick ? std::vector<double>{1.0} : std::vector<double>{1.0, 0.5}) {
+        FrameOptions options;
+        options.voxelSizeMm = voxel;
+        auto describe = [](const FrameResult& frame, double seconds) {
+            nlohmann::json organs;
+            for (const OrganSampling& o : frame.organs)
+                organs[o.organ] = {{"seconds", o.seconds},
+                                   {"evaluations", o.stats.fieldEvaluations},
+                                   {"copied_from_previous_frame", o.stats.reusedEvaluations},
+                                   {"active_voxels", o.stats.activeVoxels}};
+            return nlohmann::json{{"total_s", seconds}, {"organs", organs}};
+        };
+        nlohmann::json& v = out[voxel == 1.0 ? "voxel_1.0mm" : "voxel_0.5mm"];
+        auto t0 = std::chrono::steady_clock::now();
+        const FrameResult full = sampleFrame(rig, pose, options);
+        v["full"] = describe(full, secondsSince(t0));
+        FrameCache cache;
+        sampleFrame(rig, previous, options, &cache);
+        t0 = std::chrono::steady_clock::now();
+        const FrameResult incremental = sampleFrame(rig, pose, options, &cache);
+        v["incremental"] = describe(incremental, secondsSince(t0));
+        v["incremental_over_full"] =
+            v["incremental"]["total_s"].get<double>() / v["full"]["total_s"].get<double>();
+    }
+    return out;
+}
+
+bench::Registration frameIncrementalReg("frame_incremental", [](const bench::Options& opt,
+                                                                nlohmann::json& out) {
+    const std::string samples = std::string(HANDVDB_BENCH_SOURCE_DIR) + "/samples/animations";
+    PrepareOptions builtin;
+    builtin.skin = "builtin";
+    out["builtin"] = frameIncremental(prepareRig(builtin).rig, samples, opt.quick);
+    if (!opt.dataDir.empty()) {
+        PrepareOptions myo;
+        myo.skin = "builtin";
+        myo.skeleton = opt.dataDir + "/bones.obj";
+        myo.myohandTendons = opt.dataDir + "/tendons.json";
+        out["myohand"] = frameIncremental(prepareRig(myo).rig, samples, opt.quick);
+    }
+});
+
 // Cost of one evaluation of the skin's function and of the internal structure under it, single
 // thread, at the centres of every third voxel of the rest pose's skin band at 1 mm (the points
 // the sampler visits).
