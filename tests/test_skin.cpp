@@ -10,6 +10,7 @@
 #include "pipeline/OrganFields.h"
 #include "pipeline/Prepare.h"
 #include "polygonize/MarchingTetrahedra.h"
+#include "skin/SkinField.h"
 #include "skin/SkinPoints.h"
 #include "skin/SkinRegions.h"
 #include "volume/LevelSetPieces.h"
@@ -21,6 +22,7 @@
 #include <openvdb/tools/LevelSetMeasure.h>
 
 #include <iostream>
+#include <random>
 #include <set>
 
 using namespace handvdb;
@@ -162,6 +164,42 @@ TEST(SkinRegions, OnePerPhalanxAndMetacarpalPlusEminencesAndWrist) {
     }
     for (size_t r = 0; r < count.size(); ++r)
         EXPECT_GE(count[r], 8u) << rig.skin.regions[r].name;
+}
+
+// A region's weight is the sum over its points of (1 - d^2 / radius^2)^3 within each point's
+// support (skinSupportRadiusMm: R outward, up to `inward` x R below its tangent plane): the
+// vectorised loop against that definition, for point counts that leave padding.
+TEST(SkinRegionField, WeightIsTheSumOfThePointsSupports) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (size_t count : {1u, 4u, 37u}) {
+        std::vector<Vec3> points, normals;
+        for (size_t k = 0; k < count; ++k) {
+            points.push_back(Vec3(u(rng), u(rng), u(rng)) * 10.0);
+            normals.push_back(Vec3(u(rng), u(rng), u(rng)).normalized());
+        }
+        const double radius = 6.0;
+        Rigid worldFromRegion = Rigid::Identity();
+        worldFromRegion.translate(Vec3(3, -2, 1));
+        const SkinRegionField field(nullptr, points, normals, worldFromRegion, radius, 0, 0);
+        size_t positive = 0;
+        for (int i = 0; i < 3000; ++i) {
+            const Vec3 pWorld = Vec3(u(rng), u(rng), u(rng)) * 25.0;
+            const double inward = 1.0 + (i % 5) * 0.5; // 1 .. 3
+            const Vec3 q = pWorld - Vec3(3, -2, 1);
+            double expected = 0;
+            for (size_t k = 0; k < count; ++k) {
+                const Vec3 d = q - points[k];
+                const double r = skinSupportRadiusMm(d, normals[k], radius, inward);
+                const double x = 1.0 - d.squaredNorm() / (r * r);
+                if (x > 0) expected += x * x * x;
+            }
+            const double w = field.weight(pWorld, inward);
+            ASSERT_NEAR(w, expected, 1e-12 * (1.0 + expected)) << count << " points, " << i;
+            positive += expected > 0;
+        }
+        EXPECT_GT(positive, 100u); // the supports were hit, not only missed
+    }
 }
 
 TEST(SkinLayout, RigFileRoundTripAndErrors) {

@@ -6,6 +6,10 @@
 
 #include <tbb/parallel_for.h>
 
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -68,6 +72,17 @@ SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
     for (const Vec3& p : own_)
         ownBox_.expand(p);
     worldBounds_ = ownBox_.dilated(kInwardReach * radiusMm_).transformed(worldFromRegion);
+    const size_t blocks = (own_.size() + 3) / 4;
+    ownPacked_.assign(blocks * 24, 0.0);
+    for (size_t k = 0; k < blocks * 4; ++k) {
+        double* block = &ownPacked_[(k / 4) * 24 + k % 4];
+        const Vec3 p = k < own_.size() ? own_[k] : Vec3::Constant(1e30);
+        const Vec3 n = k < own_.size() ? ownNormals_[k] : Vec3::Zero();
+        for (int a = 0; a < 3; ++a) {
+            block[4 * a] = p[a];
+            block[4 * (3 + a)] = n[a];
+        }
+    }
 }
 
 uint64_t SkinRegionField::fingerprint() const {
@@ -94,18 +109,52 @@ double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
     const double maxRadius2 = inward * inward * radiusMm_ * radiusMm_;
     const Vec3 outside = (ownBox_.lo - q).cwiseMax(q - ownBox_.hi).cwiseMax(0.0);
     if (outside.squaredNorm() >= maxRadius2) return 0.0;
+#if defined(__AVX2__) && defined(__FMA__)
+    // Each point's support reaches R outward and up to kInwardReach R inward, growing smoothly
+    // with depth below its tangent plane (skinSupportRadiusMm), so the hand's inside keeps weight.
+    // skinSupportRadiusMm and the Wendland-like (1 - d^2/radius^2)^3, four points at a time.
+    const __m256d qx = _mm256_set1_pd(q.x()), qy = _mm256_set1_pd(q.y()),
+                  qz = _mm256_set1_pd(q.z());
+    const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), two = _mm256_set1_pd(2.0),
+                  three = _mm256_set1_pd(3.0);
+    const __m256d negInvR = _mm256_set1_pd(-1.0 / radiusMm_), R = _mm256_set1_pd(radiusMm_),
+                  inwardMinusOne = _mm256_set1_pd(inward - 1.0), maxR2 = _mm256_set1_pd(maxRadius2);
+    __m256d sum = zero;
+    for (size_t b = 0; b < ownPacked_.size(); b += 24) {
+        const double* block = &ownPacked_[b];
+        const __m256d dx = _mm256_sub_pd(qx, _mm256_loadu_pd(block));
+        const __m256d dy = _mm256_sub_pd(qy, _mm256_loadu_pd(block + 4));
+        const __m256d dz = _mm256_sub_pd(qz, _mm256_loadu_pd(block + 8));
+        const __m256d d2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dx, dx)));
+        const __m256d near = _mm256_cmp_pd(d2, maxR2, _CMP_LT_OQ);
+        if (_mm256_movemask_pd(near) == 0) continue;
+        const __m256d dn =
+            _mm256_fmadd_pd(dz, _mm256_loadu_pd(block + 20),
+                            _mm256_fmadd_pd(dy, _mm256_loadu_pd(block + 16),
+                                            _mm256_mul_pd(dx, _mm256_loadu_pd(block + 12))));
+        const __m256d depth = _mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(dn, negInvR), zero), one);
+        const __m256d smooth =
+            _mm256_mul_pd(_mm256_mul_pd(depth, depth), _mm256_fnmadd_pd(two, depth, three));
+        const __m256d radius = _mm256_mul_pd(R, _mm256_fmadd_pd(inwardMinusOne, smooth, one));
+        const __m256d x = _mm256_sub_pd(one, _mm256_div_pd(d2, _mm256_mul_pd(radius, radius)));
+        const __m256d counts = _mm256_and_pd(near, _mm256_cmp_pd(x, zero, _CMP_GT_OQ));
+        sum = _mm256_add_pd(sum, _mm256_and_pd(counts, _mm256_mul_pd(_mm256_mul_pd(x, x), x)));
+    }
+    alignas(32) double lanes[4];
+    _mm256_store_pd(lanes, sum);
+    return (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+#else
     double w = 0;
     for (size_t k = 0; k < own_.size(); ++k) {
         const Vec3 d = q - own_[k];
         const double d2 = d.squaredNorm();
         if (d2 >= maxRadius2) continue;
-        // The support reaches R outward and up to kInwardReach R inward, growing smoothly with
-        // depth below the point's tangent plane, so that the hand's inside keeps weight.
         const double radius = skinSupportRadiusMm(d, ownNormals_[k], radiusMm_, inward);
         const double x = 1.0 - d2 / (radius * radius);
         if (x > 0) w += x * x * x;
     }
     return w;
+#endif
 }
 
 double SkinRegionField::value(const Vec3& pWorld, double contactMm) const {

@@ -57,6 +57,9 @@ class SkinRegionField {
     std::shared_ptr<const Hrbf> hrbf_;
     std::vector<Vec3> own_, ownNormals_; // region frame
     Aabb ownBox_;                        // of own_, region frame
+    // own_ and ownNormals_ as x[4] y[4] z[4] nx[4] ny[4] nz[4] blocks for the AVX2 weight loop;
+    // padding points lie far away (no weight).
+    std::vector<double> ownPacked_;
     Rigid regionFromWorld_;
     double radiusMm_;
     Aabb worldBounds_;
