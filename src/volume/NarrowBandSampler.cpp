@@ -135,18 +135,20 @@ class BandFlood {
         if (bounded && reuse->evaluated &&
             std::abs(reuse->evaluated->voxelSize()[0] - voxelMm) <= 1e-12 * voxelMm) {
             earlier_ = reuse->evaluated;
-            // Voxels whose centre lies in a changed box (closed: a face counts as inside).
+            // Blocks of 8^3 voxels holding a voxel centre in a changed box (a face counts as
+            // inside, and a voxel more on each side): hundreds of boxes fill quickly at that
+            // resolution, and a voxel tests its block.
             for (const Aabb& box : reuse->changedBoundsMm) {
                 if (box.empty()) continue;
-                auto index = [&](double mm, bool up) {
+                auto block = [&](double mm, bool up) {
                     const double v = (up ? std::floor(mm / h_) + 1 : std::ceil(mm / h_) - 1);
-                    return int(std::clamp(v, -1e9, 1e9));
+                    return blockOf(int(std::clamp(v, -1e9, 1e9)));
                 };
-                const Coord lo(index(box.lo.x(), false), index(box.lo.y(), false),
-                               index(box.lo.z(), false));
-                const Coord hi(index(box.hi.x(), true), index(box.hi.y(), true),
-                               index(box.hi.z(), true));
-                changed_.sparseFill(openvdb::CoordBBox(lo, hi), true);
+                const Coord lo(block(box.lo.x(), false), block(box.lo.y(), false),
+                               block(box.lo.z(), false));
+                const Coord hi(block(box.hi.x(), true), block(box.hi.y(), true),
+                               block(box.hi.z(), true));
+                changedBlocks_.sparseFill(openvdb::CoordBBox(lo, hi), true);
             }
         }
     }
@@ -221,23 +223,25 @@ class BandFlood {
         wave.swap(frontier_);
         values_.resize(wave.size());
         std::atomic<size_t> copied{0};
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, wave.size(), 256),
-                          [&](const tbb::blocked_range<size_t>& r) {
-                              size_t copiedHere = 0;
-                              auto earlier = earlier_ ? earlier_->getConstAccessor()
-                                                      : evaluated_->getConstAccessor();
-                              auto changed = changed_.getConstAccessor();
-                              for (size_t i = r.begin(); i != r.end(); ++i) {
-                                  const Coord& c = wave[i];
-                                  if (earlier_ && !changed.isValueOn(c) &&
-                                      earlier.probeValue(c, values_[i])) {
-                                      ++copiedHere;
-                                      continue;
-                                  }
-                                  values_[i] = float(field_.value(Vec3(c.x(), c.y(), c.z()) * h_));
-                              }
-                              copied += copiedHere;
-                          });
+        tbb::parallel_for(
+            tbb::blocked_range<size_t>(0, wave.size(), 256),
+            [&](const tbb::blocked_range<size_t>& r) {
+                size_t copiedHere = 0;
+                auto earlier =
+                    earlier_ ? earlier_->getConstAccessor() : evaluated_->getConstAccessor();
+                auto changed = changedBlocks_.getConstAccessor();
+                for (size_t i = r.begin(); i != r.end(); ++i) {
+                    const Coord& c = wave[i];
+                    if (earlier_ &&
+                        !changed.isValueOn(Coord(blockOf(c.x()), blockOf(c.y()), blockOf(c.z()))) &&
+                        earlier.probeValue(c, values_[i])) {
+                        ++copiedHere;
+                        continue;
+                    }
+                    values_[i] = float(field_.value(Vec3(c.x(), c.y(), c.z()) * h_));
+                }
+                copied += copiedHere;
+            });
         reused_ += copied;
         for (size_t i = 0; i < wave.size(); ++i) {
             const Coord& c = wave[i];
@@ -313,7 +317,8 @@ class BandFlood {
     openvdb::FloatGrid::Ptr evaluated_ = openvdb::FloatGrid::create(0.0f);
     openvdb::FloatGrid::Accessor evalAcc_;
     openvdb::FloatGrid::ConstPtr earlier_; // NarrowBandReuse::evaluated, when usable
-    openvdb::MaskGrid changed_;            // voxels where the function may differ from earlier_'s
+    openvdb::MaskGrid changedBlocks_;      // 8^3-voxel blocks where the function may have changed
+    static int blockOf(int voxel) { return voxel >= 0 ? voxel / 8 : -((7 - voxel) / 8); }
     size_t reused_ = 0;
     openvdb::MaskGrid crossings_; // voxels kept at steep crossings
     std::vector<Coord> frontier_;
