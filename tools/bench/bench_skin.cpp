@@ -58,7 +58,10 @@ nlohmann::json benchHand(const Rig& rig, const std::string& samplesDir, bool qui
     return out;
 }
 
-bench::Registration skinReg("skin", [](const bench::Options& opt, nlohmann::json& out) {
+// Runs benchHand(rig, samples folder, quick) on the built-in hand and, with --data, on MyoHand
+// (both with the built-in skin), into out["builtin"] and out["myohand"].
+template <class BenchHand>
+void forBothHands(const bench::Options& opt, nlohmann::json& out, BenchHand benchHand) {
     const std::string samples = std::string(HANDVDB_BENCH_SOURCE_DIR) + "/samples/animations";
     PrepareOptions builtin;
     builtin.skin = "builtin";
@@ -70,6 +73,10 @@ bench::Registration skinReg("skin", [](const bench::Options& opt, nlohmann::json
         myo.myohandTendons = opt.dataDir + "/tendons.json";
         out["myohand"] = benchHand(prepareRig(myo).rig, samples, opt.quick);
     }
+}
+
+bench::Registration skinReg("skin", [](const bench::Options& opt, nlohmann::json& out) {
+    forBothHands(opt, out, benchHand);
 });
 // A whole frame (all organs' level sets) of the index wave, from scratch and after the previous
 // frame with its FrameCache (skin fits and raw samples reused where nothing changed); issue 9's
@@ -105,20 +112,10 @@ nlohmann::json frameIncremental(const Rig& rig, const std::string& samplesDir, b
     return out;
 }
 
-bench::Registration frameIncrementalReg("frame_incremental", [](const bench::Options& opt,
-                                                                nlohmann::json& out) {
-    const std::string samples = std::string(HANDVDB_BENCH_SOURCE_DIR) + "/samples/animations";
-    PrepareOptions builtin;
-    builtin.skin = "builtin";
-    out["builtin"] = frameIncremental(prepareRig(builtin).rig, samples, opt.quick);
-    if (!opt.dataDir.empty()) {
-        PrepareOptions myo;
-        myo.skin = "builtin";
-        myo.skeleton = opt.dataDir + "/bones.obj";
-        myo.myohandTendons = opt.dataDir + "/tendons.json";
-        out["myohand"] = frameIncremental(prepareRig(myo).rig, samples, opt.quick);
-    }
-});
+bench::Registration frameIncrementalReg("frame_incremental",
+                                        [](const bench::Options& opt, nlohmann::json& out) {
+                                            forBothHands(opt, out, frameIncremental);
+                                        });
 
 // Cost of one evaluation of the skin's function and of the internal structure under it, single
 // thread, at the centres of every third voxel of the rest pose's skin band at 1 mm (the points
