@@ -135,9 +135,11 @@ class BandFlood {
         if (bounded && reuse->evaluated &&
             std::abs(reuse->evaluated->voxelSize()[0] - voxelMm) <= 1e-12 * voxelMm) {
             earlier_ = reuse->evaluated;
-            // Blocks of 8^3 voxels holding a voxel centre in a changed box (a face counts as
-            // inside, and a voxel more on each side): hundreds of boxes fill quickly at that
-            // resolution, and a voxel tests its block.
+            // Blocks holding a voxel centre in a changed box (a face counts as inside, and a
+            // voxel more on each side): hundreds of boxes fill quickly at that resolution, and a
+            // voxel tests its block. Blocks of about 4 mm (8^3 voxels at 0.5 mm, one voxel at
+            // 4 mm and more), so that coarse voxels do not mark much more than the boxes.
+            blockVoxels_ = std::clamp(int(4.0 / h_), 1, 8);
             for (const Aabb& box : reuse->changedBoundsMm) {
                 if (box.empty()) continue;
                 auto block = [&](double mm, bool up) {
@@ -317,8 +319,11 @@ class BandFlood {
     openvdb::FloatGrid::Ptr evaluated_ = openvdb::FloatGrid::create(0.0f);
     openvdb::FloatGrid::Accessor evalAcc_;
     openvdb::FloatGrid::ConstPtr earlier_; // NarrowBandReuse::evaluated, when usable
-    openvdb::MaskGrid changedBlocks_;      // 8^3-voxel blocks where the function may have changed
-    static int blockOf(int voxel) { return voxel >= 0 ? voxel / 8 : -((7 - voxel) / 8); }
+    openvdb::MaskGrid changedBlocks_;      // blocks (blockVoxels_^3) where the function may differ
+    int blockVoxels_ = 8;
+    int blockOf(int voxel) const {
+        return voxel >= 0 ? voxel / blockVoxels_ : -((blockVoxels_ - 1 - voxel) / blockVoxels_);
+    }
     size_t reused_ = 0;
     openvdb::MaskGrid crossings_; // voxels kept at steep crossings
     std::vector<Coord> frontier_;
