@@ -266,34 +266,39 @@ std::vector<Aabb> changedBounds(const OrganField& now, const OrganField& earlier
         out.push_back(Aabb{Vec3::Constant(-inf), Vec3::Constant(inf)});
         return out;
     }
-    // A primitive counts with its group: the smooth minimum treats groups differently.
-    auto keyOf = [](const OrganField& organ, size_t i) {
-        const uint64_t fp = organ.primitives()[i]->fingerprint();
-        return fp == 0 ? 0 : Fingerprint().add(fp).add(uint64_t(organ.groupOf(i))).value();
+    // A primitive counts with its group: the smooth minimum treats groups differently; 0: it has
+    // no fingerprint.
+    auto keysOf = [](const OrganField& organ) {
+        std::vector<uint64_t> keys(organ.primitives().size());
+        for (size_t i = 0; i < keys.size(); ++i) {
+            const uint64_t fp = organ.primitives()[i]->fingerprint();
+            keys[i] = fp == 0 ? 0 : Fingerprint().add(fp).add(uint64_t(organ.groupOf(i))).value();
+        }
+        return keys;
     };
+    const std::vector<uint64_t> nowKeys = keysOf(now), earlierKeys = keysOf(earlier);
     // Primitives of `a` that `b` lacks (as many times as a has them more often than b).
-    auto unmatched = [&](const OrganField& a, const OrganField& b) {
+    auto unmatched = [&](const OrganField& a, const std::vector<uint64_t>& aKeys,
+                         const std::vector<uint64_t>& bKeys) {
         std::unordered_map<uint64_t, size_t> count;
-        for (size_t i = 0; i < b.primitives().size(); ++i)
-            if (const uint64_t k = keyOf(b, i)) ++count[k];
-        for (size_t i = 0; i < a.primitives().size(); ++i) {
-            const uint64_t k = keyOf(a, i);
-            if (k == 0) continue;
-            auto it = count.find(k);
+        for (uint64_t k : bKeys)
+            if (k) ++count[k];
+        for (size_t i = 0; i < aKeys.size(); ++i) {
+            if (aKeys[i] == 0) continue;
+            auto it = count.find(aKeys[i]);
             if (it != count.end() && it->second > 0)
                 --it->second;
             else
                 out.push_back(a.primitives()[i]->bounds());
         }
     };
-    unmatched(now, earlier);
-    unmatched(earlier, now);
+    unmatched(now, nowKeys, earlierKeys);
+    unmatched(earlier, earlierKeys, nowKeys);
     // Primitives without a fingerprint, paired by index.
-    const size_t n = std::max(now.primitives().size(), earlier.primitives().size());
-    for (size_t i = 0; i < n; ++i) {
-        const bool inNow = i < now.primitives().size() && keyOf(now, i) == 0;
-        const bool inEarlier = i < earlier.primitives().size() && keyOf(earlier, i) == 0;
-        if (inNow && i < earlier.primitives().size() &&
+    for (size_t i = 0; i < std::max(nowKeys.size(), earlierKeys.size()); ++i) {
+        const bool inNow = i < nowKeys.size() && nowKeys[i] == 0;
+        const bool inEarlier = i < earlierKeys.size() && earlierKeys[i] == 0;
+        if (inNow && i < earlierKeys.size() &&
             now.primitives()[i]->appendChangedBounds(*earlier.primitives()[i], out))
             continue;
         if (inNow) out.push_back(now.primitives()[i]->bounds());

@@ -109,7 +109,8 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
     });
 
     // Per region: exposed candidates spread at the region's spacing.
-    std::vector<std::vector<Vec3>> ownMoved(layout.regions.size()), ownNormals(layout.regions.size());
+    std::vector<std::vector<Vec3>> ownMoved(layout.regions.size()),
+        ownNormals(layout.regions.size());
     for (uint32_t r = 0; r < layout.regions.size(); ++r) {
         std::vector<size_t> idx;
         std::vector<Vec3> moved;
@@ -134,8 +135,11 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
     // the built-in hand's 1,329 points). Within a group the regions blend instead; reaching as
     // far there made the skins of neighbouring fingers touch beside the knuckles (handles).
     std::vector<Vec3> movedOf;
-    for (uint32_t r = 0; r < layout.regions.size(); ++r)
+    std::vector<int> groupOf;
+    for (uint32_t r = 0; r < layout.regions.size(); ++r) {
         movedOf.insert(movedOf.end(), ownMoved[r].begin(), ownMoved[r].end());
+        groupOf.push_back(skinBlendGroup(rig, layout.regions[r]));
+    }
     tbb::parallel_for(size_t(0), layout.regions.size(), [&](size_t r) {
         SkinRegion& region = layout.regions[r];
         const double radius = skinWeightRadiusMm(region.kind);
@@ -143,9 +147,7 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
             const SkinControlPoint& cp = layout.points[i];
             if (cp.region == r || !skinRegionsAdjacent(rig, region, layout.regions[cp.region]))
                 continue;
-            const bool sameGroup =
-                skinBlendGroup(rig, region) == skinBlendGroup(rig, layout.regions[cp.region]);
-            const double inward = sameGroup ? 1.0 : skinMaxInwardReach();
+            const double inward = groupOf[r] == groupOf[cp.region] ? 1.0 : skinMaxInwardReach();
             for (size_t k = 0; k < ownMoved[r].size(); ++k) {
                 const Vec3 d = movedOf[i] - ownMoved[r][k];
                 const double reach = skinSupportRadiusMm(d, ownNormals[r][k], radius, inward);

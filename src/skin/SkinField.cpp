@@ -243,17 +243,23 @@ bool SkinPrimitive::appendChangedBounds(const FieldPrimitive& earlierPrimitive,
             changedBounds(internal_->organs()[o], earlier->internal_->organs()[o]);
         out.insert(out.end(), changed.begin(), changed.end());
     }
-    auto unmatchedRegions = [&](const SkinPrimitive& a, const SkinPrimitive& b) {
-        std::vector<uint64_t> theirs;
-        for (const SkinRegionField& r : b.regions_)
-            theirs.push_back(r.fingerprint());
-        std::sort(theirs.begin(), theirs.end());
-        for (const SkinRegionField& r : a.regions_)
-            if (!std::binary_search(theirs.begin(), theirs.end(), r.fingerprint()))
-                out.push_back(r.bounds());
+    auto fingerprintsOf = [](const SkinPrimitive& skin) {
+        std::vector<uint64_t> prints;
+        for (const SkinRegionField& r : skin.regions_)
+            prints.push_back(r.fingerprint());
+        return prints;
     };
-    unmatchedRegions(*this, *earlier);
-    unmatchedRegions(*earlier, *this);
+    const std::vector<uint64_t> nowPrints = fingerprintsOf(*this),
+                                earlierPrints = fingerprintsOf(*earlier);
+    auto unmatchedRegions = [&](const SkinPrimitive& a, const std::vector<uint64_t>& aPrints,
+                                std::vector<uint64_t> bPrints) {
+        std::sort(bPrints.begin(), bPrints.end());
+        for (size_t r = 0; r < a.regions_.size(); ++r)
+            if (!std::binary_search(bPrints.begin(), bPrints.end(), aPrints[r]))
+                out.push_back(a.regions_[r].bounds());
+    };
+    unmatchedRegions(*this, nowPrints, earlierPrints);
+    unmatchedRegions(*earlier, earlierPrints, nowPrints);
     // Outside its bounds the primitive is not read at all.
     appendBoxDifference(bounds_, earlier->bounds_, out);
     appendBoxDifference(earlier->bounds_, bounds_, out);
