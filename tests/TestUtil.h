@@ -5,6 +5,7 @@
 #include "skeleton/Rig.h"
 
 #include <gtest/gtest.h>
+#include <openvdb/openvdb.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -100,6 +101,17 @@ inline std::string builtinRigFile() {
         return dir + "/rig.json";
     }();
     return path;
+}
+
+/// Voxels where two grids differ: value, or active state, over every value of a (voxels and
+/// tiles), plus 1 when their active voxel counts differ. 0: the same voxel for voxel.
+inline size_t differingValues(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b) {
+    size_t differ = a.activeVoxelCount() != b.activeVoxelCount();
+    auto bAcc = b.getConstAccessor();
+    for (auto it = a.cbeginValueAll(); it; ++it)
+        differ +=
+            bAcc.getValue(it.getCoord()) != *it || bAcc.isValueOn(it.getCoord()) != it.isValueOn();
+    return differ;
 }
 
 } // namespace handvdb::test

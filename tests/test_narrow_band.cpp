@@ -231,16 +231,6 @@ Aabb intersection(const Aabb& a, const Aabb& b) {
     return (c.lo.array() <= c.hi.array()).all() ? c : Aabb{};
 }
 
-// Voxel for voxel: the same active voxels with the same values, and the same inactive values.
-size_t differingValues(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b) {
-    size_t differ = a.activeVoxelCount() != b.activeVoxelCount();
-    auto bAcc = b.getConstAccessor();
-    for (auto it = a.cbeginValueAll(); it; ++it)
-        differ +=
-            bAcc.getValue(it.getCoord()) != *it || bAcc.isValueOn(it.getCoord()) != it.isValueOn();
-    return differ;
-}
-
 } // namespace
 
 TEST(NarrowBand, BoxDifferenceCoversExactlyWhatIsOutside) {
@@ -290,8 +280,8 @@ TEST(NarrowBand, ReusedValuesGiveTheSameGrid) {
     NarrowBandStats reused, fresh;
     const auto gridReused = sampleNarrowBand(now, seeds, "bone", withReuse, &reused);
     const auto gridFresh = sampleNarrowBand(now, seeds, "bone", opt, &fresh);
-    EXPECT_EQ(differingValues(*gridReused, *gridFresh), 0u);
-    EXPECT_EQ(differingValues(*gridFresh, *gridReused), 0u);
+    EXPECT_EQ(test::differingValues(*gridReused, *gridFresh), 0u);
+    EXPECT_EQ(test::differingValues(*gridFresh, *gridReused), 0u);
     EXPECT_EQ(reused.fieldEvaluations + reused.reusedEvaluations, fresh.fieldEvaluations);
     // The two unchanged spheres hold most of the surface (8^2 + 5^2 against 6^2).
     EXPECT_GT(reused.reusedEvaluations, fresh.fieldEvaluations / 2);
@@ -301,8 +291,9 @@ TEST(NarrowBand, ReusedValuesGiveTheSameGrid) {
     NarrowBandReuse wrong{before.evaluated, {}};
     NarrowBandOptions withWrongReuse = opt;
     withWrongReuse.reuse = &wrong;
-    EXPECT_GT(differingValues(*sampleNarrowBand(now, seeds, "bone", withWrongReuse), *gridFresh),
-              100u);
+    EXPECT_GT(
+        test::differingValues(*sampleNarrowBand(now, seeds, "bone", withWrongReuse), *gridFresh),
+        100u);
 
     // At another voxel size the earlier values are not used.
     NarrowBandOptions coarse = withReuse;

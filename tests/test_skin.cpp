@@ -416,15 +416,11 @@ TEST(Skin, IncrementalRefitMatchesFullRefit) {
         ASSERT_TRUE(a && b);
         EXPECT_EQ(a->getName(), b->getName());
         EXPECT_EQ(a->activeVoxelCount(), b->activeVoxelCount()) << a->getName();
-        auto bAcc = b->getConstAccessor();
-        size_t differ = 0;
-        for (auto it = a->cbeginValueAll(); it; ++it)
-            differ += bAcc.getValue(it.getCoord()) != *it;
-        EXPECT_EQ(differ, 0u) << a->getName();
+        EXPECT_EQ(test::differingValues(*a, *b), 0u) << a->getName();
+        EXPECT_EQ(test::differingValues(*b, *a), 0u) << a->getName();
         // Bones, tendons and muscles were evaluated again only near the index finger and the
-        // tendons it pulls. The skin reads the internal organs up to ~20 mm beyond each
-        // primitive's box, and the index's boxes so grown cover the other fingers and the palm:
-        // it copies little (docs/performance.md).
+        // tendons it pulls. The skin copies little: the regions refitted because their fits
+        // interpolate the index's points reach over nearly all of it (docs/performance.md).
         const NarrowBandStats& s = cached.organs[g].stats;
         const size_t all = fresh.organs[g].stats.fieldEvaluations;
         EXPECT_EQ(s.fieldEvaluations + s.reusedEvaluations, all) << a->getName();

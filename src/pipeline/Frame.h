@@ -46,8 +46,10 @@ double frameMarginMm(const FrameOptions& options);
 /// @brief What a frame of a sequence leaves for the next: the skin's region fits, and each
 /// organ's function with the raw values its sampling evaluated. The next frame solves only the
 /// skin regions that did not move rigidly, and copies the raw values wherever no primitive of the
-/// organ changed (changedBounds) instead of evaluating them again: where one finger moves, only
-/// the voxels near it are evaluated. Frames are the same with or without it, voxel for voxel.
+/// organ changed (changedBounds) instead of evaluating them again: where one finger moves, the
+/// bones, tendons and muscles are evaluated only near it (the skin mostly everywhere: its refitted
+/// regions reach far, docs/performance.md). Frames are the same with or without it, voxel for
+/// voxel.
 /// For one rig (the bones' primitives point into it): use a new cache for another rig.
 struct FrameCache {
     SkinFitCache skinFits;
