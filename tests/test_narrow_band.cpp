@@ -253,6 +253,33 @@ TEST(NarrowBand, BoxDifferenceCoversExactlyWhatIsOutside) {
     }
 }
 
+// The smooth union of two distances is their minimum where they differ by the blend radius or
+// more, k/4 below it where they are equal, symmetric, continuous, and never above the minimum.
+// Two spheres 0.8 mm apart joined with k = 2 mm fill the gap at its middle (negative there).
+TEST(Field, SmoothMinimumBlendsOnlyNearBothSurfaces) {
+    const double k = 2.0;
+    EXPECT_DOUBLE_EQ(smoothMinimum(1.0, 3.5, k), 1.0);
+    EXPECT_DOUBLE_EQ(smoothMinimum(-4.0, -2.0, k), -4.0);
+    EXPECT_DOUBLE_EQ(smoothMinimum(0.7, 0.7, k), 0.7 - k / 4);
+    double w = -1;
+    smoothMinimum(0.7, 0.7, k, &w);
+    EXPECT_DOUBLE_EQ(w, 0.5);
+    for (double a = -3; a <= 3; a += 0.25)
+        for (double b = -3; b <= 3; b += 0.25) {
+            const double s = smoothMinimum(a, b, k);
+            EXPECT_DOUBLE_EQ(s, smoothMinimum(b, a, k));
+            EXPECT_LE(s, std::min(a, b));
+            EXPECT_GE(s, std::min(a, b) - k / 4);
+            EXPECT_NEAR(smoothMinimum(a + 1e-7, b, k), s, 2e-7); // continuous
+        }
+    // Spheres of radius 5 mm centred at x = -5.4 and 5.4: at the origin each reads 0.4 mm.
+    EXPECT_LT(smoothMinimum(0.4, 0.4, k), 0.0);
+    // Beside the gap (x = -0.5, y = 4.5) the two read 1.65 and 2.42 mm: still outside.
+    const Vec3 p(-0.5, 4.5, 0);
+    EXPECT_GT(smoothMinimum((p - Vec3(-5.4, 0, 0)).norm() - 5, (p - Vec3(5.4, 0, 0)).norm() - 5, k),
+              0.0);
+}
+
 // An earlier frame's raw values are copied where no primitive changed (three spheres, the middle
 // one moved), and the level set is the same voxel for voxel as a fresh sampling; claiming that
 // nothing changed gives a different one, so the copies are really used.

@@ -308,14 +308,14 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
               << " off their thickness and " << offSkin << " off the skin (" << buried
               << " of them inside it) by more than half a voxel\n";
     // Most points: the blend of neighbouring regions and the light smoothing move the surface
-    // off a few (docs/skin.md, known limits). The skin itself misses many more: where two blend
-    // groups overlap the union keeps the outer surface. Measured 2026-12-18 on the skin within
-    // half a voxel: 87 % built-in, 90 % MyoHand (94 % built-in at 1.5 mm): the wrist's fit
-    // smoothing capped in mm^3 (was 71 % and 55 %), then the neighbours' points interpolated and
-    // fitted across groups wherever a region's weight reaches (77 % and 83 % before that).
+    // off a few (docs/skin.md, known limits), and where two blend groups overlap the union keeps
+    // the outer surface. Measured on the skin within half a voxel: 93.8 % built-in, 94.2 %
+    // MyoHand (2026-12-18, every region's fit smoothing capped at 10 mm^3 but the wrist's, and
+    // the digits joined by a smooth union). History: 87 % and 90 % with only the wrist's capped,
+    // 71 % and 55 % with none, 77 % and 83 % before the neighbours' points were interpolated.
     EXPECT_LE(double(offThickness), 0.05 * double(checked))
         << what << ": " << offThickness << " of " << checked << ", worst " << worstThickness;
-    EXPECT_LE(double(offSkin), 0.2 * double(checked))
+    EXPECT_LE(double(offSkin), 0.1 * double(checked))
         << what << ": " << offSkin << " of " << checked << ", worst " << worstSkin;
 }
 

@@ -135,16 +135,11 @@ void OrganField::buildIndex() {
     }
 }
 
-namespace {
-
-// Polynomial smooth minimum (quadratic) of a <= b with radius k, and the weight of b's gradient.
-double smoothMin(double a, double b, double k, double* weightB) {
-    const double h = std::max(k - (b - a), 0.0) / k;
-    if (weightB) *weightB = 0.5 * h;
-    return a - 0.25 * k * h * h;
+double smoothMinimum(double a, double b, double k, double* weightOfLargerOut) {
+    const double h = std::max(k - std::abs(b - a), 0.0) / k;
+    if (weightOfLargerOut) *weightOfLargerOut = 0.5 * h;
+    return std::min(a, b) - 0.25 * k * h * h;
 }
-
-} // namespace
 
 void OrganField::consider(const Vec3& p, uint32_t i, Nearest& n, uint32_t& bestGroup) const {
     const FieldPrimitive& prim = *primitives_[i];
@@ -213,14 +208,14 @@ double OrganField::valueBelow(const Vec3& p, double belowMm) const {
     if (bvh_.empty()) return value(p);
     const Nearest n = nearestByBvh(p, belowMm);
     if (blendRadiusMm_ > 0 && n.secondPrim)
-        return smoothMin(n.best, n.second, blendRadiusMm_, nullptr);
+        return smoothMinimum(n.best, n.second, blendRadiusMm_, nullptr);
     return n.best;
 }
 
 double OrganField::value(const Vec3& p) const {
     const Nearest n = nearest(p);
     if (blendRadiusMm_ > 0 && n.secondPrim)
-        return smoothMin(n.best, n.second, blendRadiusMm_, nullptr);
+        return smoothMinimum(n.best, n.second, blendRadiusMm_, nullptr);
     return n.best;
 }
 
@@ -230,7 +225,7 @@ Vec3 OrganField::gradient(const Vec3& p) const {
     const Vec3 g = n.bestPrim->gradient(p);
     if (blendRadiusMm_ > 0 && n.secondPrim) {
         double w = 0;
-        smoothMin(n.best, n.second, blendRadiusMm_, &w);
+        smoothMinimum(n.best, n.second, blendRadiusMm_, &w);
         if (w > 0) return (1.0 - w) * g + w * n.secondPrim->gradient(p);
     }
     return g;

@@ -50,6 +50,13 @@ class FieldPrimitive {
 
 using FieldPrimitivePtr = std::shared_ptr<const FieldPrimitive>;
 
+/// @brief Polynomial (quadratic) smooth minimum of two signed values a and b (mm, negative
+/// inside) with blend radius k > 0 (mm): min(a, b) where they differ by k or more, and up to k / 4
+/// below it where they are equal, so the union's surface moves out only where the two surfaces
+/// come within about k of each other and fills gaps narrower than about k / 2.
+/// weightOfLargerOut (optional) gets the larger value's share of the gradient, 0 .. 1/2.
+double smoothMinimum(double a, double b, double k, double* weightOfLargerOut = nullptr);
+
 /// @brief An organ's function: the union (minimum) of its primitives.
 class OrganField {
   public:

@@ -28,12 +28,21 @@ constexpr double kInwardGateMm = 6.0;
 // The skin is never farther than this from the internal structure (mm): more than the largest
 // thickness, so it only cuts surface a region's field makes away from the hand.
 constexpr double kMaxReachMm = 14.0;
+// Two digits' skins are joined by a smooth union of this radius (mm): where fingers touch (at
+// rest, the built-in index and middle fingers beside the knuckles, MyoHand's ring and little
+// fingers), a hard union leaves a cleft narrower than a voxel between the contact and the web,
+// and the sampled surface gets a handle through it. The blend fills clefts narrower than about
+// 1 mm and moves the surface out by at most 0.5 mm, only where two digits' skins come within
+// 2 mm of each other. Not toward the palm: a finger's points near its knuckle lie on the palm's
+// surface, and the blend would bury them (the thickness test).
+constexpr double kDigitUnionBlendMm = 2.0;
 // Regions with fewer exposed fit points than this are left to their neighbours this frame.
 constexpr size_t kMinFitPoints = 12;
 // The skin approximates its points rather than interpolating them (Hrbf::fit's smoothing, in
 // the solver's normalised units): the internal structure's ridges (a tendon on a bone) would
 // otherwise show through as bumps the skin does not have. In mm this is 0.01 x size^3, so it is
-// capped per region kind (skinMaxFitSmoothingMm3): the wrist is 4-10 times a fingertip's size.
+// capped per region kind (skinMaxFitSmoothingMm3): the wrist is 4-10 times a fingertip's size,
+// and a proximal phalanx's fit points spread over its metacarpal's too.
 constexpr double kFitSmoothing = 0.01;
 // Fit points closer than this are merged by the HRBF solver (mm).
 constexpr double kDuplicateMm = 0.2;
@@ -219,10 +228,17 @@ double SkinPrimitive::value(const Vec3& p) const {
         sw[g] += w;
         swf[g] += w * region.value(p, region.chain() > 0 ? contact(region.chain()) : 0.0);
     }
-    double v = OrganField::kFarOutside;
-    for (int g = 0; g < 6; ++g)
+    auto groupValue = [&](int g) {
+        return (swf[g] + kFallbackWeight * fallback) / (sw[g] + kFallbackWeight);
+    };
+    // The digits' groups are joined by a smooth union, the palm by a plain one.
+    double digitsValue = OrganField::kFarOutside;
+    for (int g = 1; g < 6; ++g)
         if (sw[g] > 0)
-            v = std::min(v, (swf[g] + kFallbackWeight * fallback) / (sw[g] + kFallbackWeight));
+            digitsValue = digitsValue >= OrganField::kFarOutside
+                              ? groupValue(g)
+                              : smoothMinimum(digitsValue, groupValue(g), kDigitUnionBlendMm);
+    double v = sw[0] > 0 ? std::min(groupValue(0), digitsValue) : digitsValue;
     if (v >= OrganField::kFarOutside) v = fallback;
     v = std::max(v, inner - maxReachMm_);
     return std::min(v, inner - minThicknessMm_);

@@ -68,10 +68,12 @@ class SkinRegionField {
 
 /// @brief The whole skin as one primitive. Regions are joined in blend groups (skinBlendGroup:
 /// each digit's phalanges, the thumb's with its metacarpal; the palm: metacarpals 2-5, the
-/// hypothenar and the wrist) by a partition of unity, and the groups by a union:
+/// hypothenar and the wrist) by a partition of unity, and the groups by a union, smooth between
+/// two digits (smoothMinimum, radius 2 mm: touching fingers leave no sub-voxel cleft):
 ///
 ///     group_g(p) = (sum_r w_r f_r + eps F) / (sum_r w_r + eps),  F = I(p) - minThicknessMm
-///     value(p)   = min( max( min_g group_g(p), I(p) - maxReachMm ), I(p) - minThicknessMm )
+///     digits(p)  = smooth minimum of group_1 .. group_5 (those whose weight reaches p)
+///     value(p)   = min( max( min(group_0, digits), I - maxReachMm ), I - minThicknessMm )
 ///
 /// I is the internal structure's function, evaluated once per point together with the bones'
 /// minimum per digit, from which the finger regions' contact values follow. Inside a group the

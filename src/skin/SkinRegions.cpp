@@ -31,7 +31,9 @@ namespace {
 
 // Per kind of region: skin plus subcutaneous tissue over the internal structure (bones and the
 // tendons and muscles on them), palmar and dorsal, mm; control point spacing; bridge radius;
-// weight radius; normal smoothing radius (mm); cap on the fit's smoothing (mm^3, wrist only).
+// weight radius; normal smoothing radius (mm); cap on the fit's smoothing (mm^3: 10, about a
+// fingertip's 0.01 s^3, everywhere but the wrist; more moved the skin off its points by more
+// than half a voxel at 8-12 % of them, docs/skin.md).
 // Palmar pulp is much thicker than the dorsal skin (Murai 1997: fingertip palmar soft tissue
 // ~56 % of its volume, dorsal ~26 %, bone 18 %), and the totals put the finger and palm
 // thicknesses near MyoHand's contact capsules (docs/skin.md). Points are closer on the fingers,
@@ -43,21 +45,21 @@ struct KindParameters {
 KindParameters parametersOf(SkinRegionKind kind) {
     switch (kind) {
     case SkinRegionKind::DistalPhalanx:
-        return {4.5, 2.0, 3.5, 8.0, 8.0, 5.0};
+        return {4.5, 2.0, 3.5, 8.0, 8.0, 5.0, 10.0};
     case SkinRegionKind::MiddlePhalanx:
-        return {3.5, 1.8, 4.0, 8.0, 8.0, 5.0};
+        return {3.5, 1.8, 4.0, 8.0, 8.0, 5.0, 10.0};
     case SkinRegionKind::ProximalPhalanx:
-        return {3.5, 2.0, 4.0, 8.0, 8.0, 5.0};
+        return {3.5, 2.0, 4.0, 8.0, 8.0, 5.0, 10.0};
     case SkinRegionKind::Metacarpal:
-        return {5.5, 2.5, 5.0, 16.0, 14.0, 5.0};
+        return {5.5, 2.5, 5.0, 16.0, 14.0, 5.0, 10.0};
     case SkinRegionKind::Thenar:
-        return {3.0, 2.5, 5.0, 16.0, 14.0, 5.0};
+        return {3.0, 2.5, 5.0, 16.0, 14.0, 5.0, 10.0};
     case SkinRegionKind::Hypothenar:
-        return {3.0, 2.5, 5.0, 16.0, 14.0, 5.0};
+        return {3.0, 2.5, 5.0, 16.0, 14.0, 5.0, 10.0};
     case SkinRegionKind::Wrist:
         return {3.5, 2.5, 5.0, 16.0, 14.0, 12.0, 50.0};
     }
-    return {3.0, 2.0, 5.0, 16.0, 14.0, 5.0};
+    return {3.0, 2.0, 5.0, 16.0, 14.0, 5.0, 10.0};
 }
 
 bool inPalm(SkinRegionKind kind) {

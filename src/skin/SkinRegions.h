@@ -33,7 +33,8 @@ bool skinRegionsAdjacent(const Rig& rig, const SkinRegion& a, const SkinRegion& 
 
 /// @brief The skin's blend group of the region (SkinField): its digit for the regions of a finger
 /// or of the thumb, the thumb's metacarpal included (it moves with the thumb); 0 for the palm and
-/// the wrist. Regions blend by a partition of unity inside a group, and groups by a union.
+/// the wrist. Regions blend by a partition of unity inside a group, and groups by a union (a
+/// smooth one between two digits, SkinPrimitive).
 int skinBlendGroup(const Rig& rig, const SkinRegion& region);
 
 /// @brief Spacing (mm) of the region's control points: closer on the fingers, whose surface bends
@@ -51,8 +52,12 @@ double skinNormalSmoothingMm(SkinRegionKind kind);
 /// skin's smoothing is given in the solver's normalised units, which act as that value times the
 /// cube of the region's size, so the wrist region (built-in 39 mm RMS radius, MyoHand's forearm
 /// 99 mm) was smoothed 60-1000 times more than a fingertip and missed half its points by more than
-/// half a millimetre. 50 mm^3 on the wrist (about a proximal phalanx's); no cap elsewhere (capping
-/// the metacarpals too made the index and middle fingers touch at rest, a handle at 0.5 mm).
+/// half a millimetre. 10 mm^3 (a fingertip's) on the phalanges and the palm, whose proximal
+/// phalanges and metacarpals were smoothed 4-25 times more and missed 8-12 % of their points;
+/// 50 mm^3 on the wrist (interpolating the wrist's points too gave MyoHand a handle more at rest,
+/// 1 mm). With less
+/// smoothing the index and middle fingers' skins touch at rest; the digits' smooth union
+/// (SkinPrimitive) keeps that from making a handle.
 double skinMaxFitSmoothingMm3(SkinRegionKind kind);
 
 /// @brief The skin bridges grooves of the internal structure narrower than about twice this
