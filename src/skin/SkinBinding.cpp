@@ -128,12 +128,16 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
             ownNormals[r].push_back(c.normal);
         }
     }
-    // Overlap (rest pose, moved positions): a neighbour's points within R of the region's own,
-    // and, when the neighbour is in another blend group, wherever the region's weight reaches
-    // (up to 3 R inward). Groups are joined by a union, which keeps the outer surface: a region
-    // fitted only within R buried the other group's points its weight reached beyond R (95 of
-    // the built-in hand's 1,329 points). Within a group the regions blend instead; reaching as
-    // far there made the skins of neighbouring fingers touch beside the knuckles (handles).
+    // Overlap (rest pose, moved positions): a neighbour's points wherever the region's weight
+    // reaches (up to 3 R inward), so that every region weighing a point passes through it; within
+    // the palm only those within R. Groups are joined by a union, which keeps the outer surface: a
+    // region fitted only within R buried the other group's points its weight reached beyond R (95
+    // of the built-in hand's 1,329 points); inside a digit, the blend moved the skin off 10 of
+    // them (MyoHand 22 of 1,757). Within the palm the full reach would move the skin onto 30 (20)
+    // more points, but it doubles the overlap points, costs 4-25 % of a frame, and moving the
+    // index finger would refit 13 regions instead of 10 (its tendons slide under the palm's
+    // points). Reaching as far inside a digit once made the skins of neighbouring fingers touch
+    // beside the knuckles (handles); the digits' smooth union (SkinPrimitive) closes that cleft.
     std::vector<Vec3> movedOf;
     std::vector<int> groupOf;
     for (uint32_t r = 0; r < layout.regions.size(); ++r) {
@@ -147,7 +151,8 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
             const SkinControlPoint& cp = layout.points[i];
             if (cp.region == r || !skinRegionsAdjacent(rig, region, layout.regions[cp.region]))
                 continue;
-            const double inward = groupOf[r] == groupOf[cp.region] ? 1.0 : skinMaxInwardReach();
+            const bool bothInPalm = groupOf[r] == 0 && groupOf[cp.region] == 0;
+            const double inward = bothInPalm ? 1.0 : skinMaxInwardReach();
             for (size_t k = 0; k < ownMoved[r].size(); ++k) {
                 const Vec3 d = movedOf[i] - ownMoved[r][k];
                 const double reach = skinSupportRadiusMm(d, ownNormals[r][k], radius, inward);
