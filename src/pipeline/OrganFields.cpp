@@ -24,12 +24,14 @@ constexpr double kBonePushMarginMm = 4.0;
 std::vector<std::pair<std::string, OrganField>>
 internalOrganFields(const Rig& rig, const std::vector<Rigid>& world, double marginMm) {
     std::vector<std::pair<std::string, OrganField>> organs;
-    const OrganField bones = boneField(rig, world, marginMm);
-    organs.emplace_back("bone", bones);
+    organs.reserve(3); // bone, tendon, muscle: `bones` below stays valid
+    organs.emplace_back("bone", boneField(rig, world, marginMm));
     if (!rig.anatomy.empty()) {
         // Tendons and muscles follow their bones and are pushed out of them.
-        const OrganField pushBones =
-            marginMm == kBonePushMarginMm ? bones : boneField(rig, world, kBonePushMarginMm);
+        const OrganField& bones = organs.front().second;
+        const OrganField fixedMarginBones =
+            marginMm == kBonePushMarginMm ? OrganField() : boneField(rig, world, kBonePushMarginMm);
+        const OrganField& pushBones = fixedMarginBones.empty() ? bones : fixedMarginBones;
         const std::vector<PosedCurve> curves = poseAnatomy(rig.anatomy, world, &pushBones);
         for (CurveKind kind : {CurveKind::Tendon, CurveKind::Muscle}) {
             std::vector<PosedCurve> ofKind;

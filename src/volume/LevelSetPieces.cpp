@@ -8,6 +8,7 @@
 #include <openvdb/tools/LevelSetUtil.h>
 
 #include "volume/LevelSetPieces.h"
+#include "volume/VoxelCube.h"
 
 #include <openvdb/tools/Prune.h>
 
@@ -59,15 +60,12 @@ void keepLargestPiece(openvdb::FloatGrid& grid, const std::vector<Coord>& keepIn
         auto acc = grid.getAccessor();
         const float edge = 0.999f * background;
         for (const Coord& c : flipped)
-            for (int dx = -1; dx <= 1; ++dx)
-                for (int dy = -1; dy <= 1; ++dy)
-                    for (int dz = -1; dz <= 1; ++dz) {
-                        const Coord n = c.offsetBy(dx, dy, dz);
-                        const float vc = acc.getValue(c), vn = acc.getValue(n);
-                        if ((vc < 0) == (vn < 0)) continue;
-                        if (!acc.isValueOn(c)) acc.setValueOn(c, std::copysign(edge, vc));
-                        if (!acc.isValueOn(n)) acc.setValueOn(n, std::copysign(edge, vn));
-                    }
+            forEachInCube(c, [&](const Coord& n) {
+                const float vc = acc.getValue(c), vn = acc.getValue(n);
+                if ((vc < 0) == (vn < 0)) return;
+                if (!acc.isValueOn(c)) acc.setValueOn(c, std::copysign(edge, vc));
+                if (!acc.isValueOn(n)) acc.setValueOn(n, std::copysign(edge, vn));
+            });
     };
     // The inside's connected pieces (face neighbours; inside tiles count): all but the largest go.
     const std::vector<BoolGrid::Ptr> pieces = insidePieces(grid);

@@ -2,6 +2,7 @@
 
 #include "core/Error.h"
 #include "volume/LevelSetPieces.h"
+#include "volume/VoxelCube.h"
 
 #include <openvdb/tools/Diagnostics.h>
 #include <openvdb/tools/LevelSetTracker.h>
@@ -19,15 +20,6 @@ namespace handvdb {
 using openvdb::Coord;
 
 namespace {
-
-// Calls visit for c and its 26 neighbours (marching tetrahedra reads the cube corners and
-// diagonals, so signs matter there too).
-template <class Visit> void forEachInCube(const Coord& c, Visit visit) {
-    for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-            for (int dz = -1; dz <= 1; ++dz)
-                visit(c.offsetBy(dx, dy, dz));
-}
 
 // Renormalised values may leave the band: those voxels become inactive +-background; so do
 // voxels farther than the half width (in voxels, along the axes and diagonals) from every sign
