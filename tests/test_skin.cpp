@@ -408,8 +408,21 @@ TEST(Skin, IncrementalRefitMatchesFullRefit) {
     const FrameResult cached = sampleFrame(rig, wave, options, &cache);
     const FrameResult fresh = sampleFrame(rig, wave, options);
     EXPECT_EQ(fresh.skin.refitted, fresh.skin.regions);
+    // Solved again: the index's regions and those fitting points it moves: the palm's over its
+    // tendons (they slide, and the points follow the surface), and the thumb's and the middle
+    // finger's, whose points near the index stop at the contact mid-surface. Never the ring or
+    // the little finger's. Measured: 10 of 22 (11 in the clang sanitizer build).
     EXPECT_GT(cached.skin.refitted, 0u);
-    EXPECT_LT(cached.skin.refitted, cached.skin.regions / 2);
+    EXPECT_LE(cached.skin.refitted, cached.skin.regions / 2);
+    ASSERT_EQ(cached.skin.refittedRegions.size(), cached.skin.refitted);
+    std::string refitted;
+    for (uint32_t r : cached.skin.refittedRegions) {
+        const SkinRegion& region = rig.skin.regions[r];
+        EXPECT_NE(skinBlendGroup(rig, region), 4) << region.name;
+        EXPECT_NE(skinBlendGroup(rig, region), 5) << region.name;
+        refitted += " " + region.name;
+    }
+    std::cout << "refitted in the wave:" << refitted << "\n";
     ASSERT_EQ(cached.grids.size(), fresh.grids.size());
     for (size_t g = 0; g < fresh.grids.size(); ++g) {
         const auto a = openvdb::gridPtrCast<openvdb::FloatGrid>(cached.grids[g]);

@@ -366,6 +366,7 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         const SkinRegion& region = skin.regions[r];
         ++stats.regions;
         stats.refitted += solved[r];
+        if (solved[r]) stats.refittedRegions.push_back(uint32_t(r));
         const long own = long(fits[r].ownCount);
         regions.emplace_back(
             fits[r].hrbf, std::vector<Vec3>(fits[r].points.begin(), fits[r].points.begin() + own),
