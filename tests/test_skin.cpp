@@ -408,10 +408,10 @@ TEST(Skin, IncrementalRefitMatchesFullRefit) {
     const FrameResult cached = sampleFrame(rig, wave, options, &cache);
     const FrameResult fresh = sampleFrame(rig, wave, options);
     EXPECT_EQ(fresh.skin.refitted, fresh.skin.regions);
-    // Solved again: the index's regions and those fitting points it moves: the palm's over its
-    // tendons (they slide, and the points follow the surface), and the thumb's and the middle
-    // finger's, whose points near the index stop at the contact mid-surface. Never the ring or
-    // the little finger's. Measured: 10 of 22 (11 in the clang sanitizer build).
+    // Solved again: the index's regions and those fitting points on organs it moves (the first
+    // dorsal interosseous reaches the thumb's metacarpal, the tendons slide over the palm), never
+    // the ring or the little finger's (docs/skin.md). Measured: 10 of 22 (11 in the clang
+    // sanitizer build).
     EXPECT_GT(cached.skin.refitted, 0u);
     EXPECT_LE(cached.skin.refitted, cached.skin.regions / 2);
     ASSERT_EQ(cached.skin.refittedRegions.size(), cached.skin.refitted);
