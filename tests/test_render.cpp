@@ -96,6 +96,40 @@ TEST(RenderMarch, RayGrazingThinTendonStillHits) {
     EXPECT_FALSE(embree.intersect(Vec3(0, r + 0.1, -30), Vec3(0, 0, 1), 0.0, 1e9));
 }
 
+// A bundle of tendons joined by a smooth union (as tendon and muscle organs are): the normal at
+// every hit is the union's, by central differences of its value, also where the march found the
+// surface while crossing another capsule's blend zone. (It was the hit capsule's own gradient:
+// `render --rig` drew tendon bundles dark, lit from the side.)
+TEST(RenderMarch, BlendedBundleNormalsAreTheUnions) {
+    std::vector<FieldPrimitivePtr> capsules;
+    for (int k = 0; k < 4; ++k) // radius 1 mm, 2.4 mm apart: 0.4 mm gaps, blend radius 1.5 mm
+        capsules.push_back(std::make_shared<const CapsulePrimitive>(
+            Vec3(-10, 2.4 * k, 0.3 * (k % 2)), Vec3(10, 2.4 * k, 0.3 * (k % 2)), 1.0));
+    const OrganField bundle("tendon", capsules, 1.5);
+    RenderScene scene;
+    scene.organs.push_back(fieldOrgan("tendon", bundle));
+    const EmbreeScene embree(scene, FieldMarchOptions{});
+    int hits = 0;
+    double worstCos = 1;
+    for (int i = 0; i < 400; ++i) {
+        const Vec3 o(-5.0 + 0.025 * i, -1.5 + 0.0265 * i, -30.0);
+        const SurfaceHit hit = embree.intersect(o, Vec3(0, 0, 1), 0.0, 1e9);
+        if (!hit) continue;
+        ++hits;
+        const Vec3 p = o + hit.t * Vec3(0, 0, 1);
+        EXPECT_NEAR(bundle.value(p), 0.0, 1e-3);
+        Vec3 g;
+        for (int a = 0; a < 3; ++a) {
+            Vec3 e = Vec3::Zero();
+            e[a] = 1e-4;
+            g[a] = (bundle.value(p + e) - bundle.value(p - e)) / 2e-4;
+        }
+        worstCos = std::min(worstCos, hit.normal.dot(g.normalized()));
+    }
+    EXPECT_GT(hits, 300);
+    EXPECT_GT(worstCos, 0.99);
+}
+
 /// A function that is not a distance: |value| overestimates it by up to `factor` far from the
 /// surface (exact at it), like the HRBFs away from their centres.
 class OverestimatingPrimitive : public FieldPrimitive {

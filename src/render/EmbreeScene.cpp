@@ -323,7 +323,12 @@ SurfaceHit EmbreeScene::intersect(const Vec3& origin, const Vec3& dir, double tN
         hit.t = rc.bestT;
         hit.organ = f.organ;
         const Vec3 p = origin + hit.t * dir;
-        const Vec3 grad = f.field->primitives()[rh.hit.primID]->gradient(p);
+        // A blended organ's surface is its smooth union's: near where two primitives meet it
+        // belongs to neither alone, and the primitive whose zone the march crossed in may lie
+        // behind another (a tendon in a bundle), so the normal is the union's.
+        const Vec3 grad = f.field->blendRadiusMm() > 0
+                              ? f.field->gradient(p)
+                              : f.field->primitives()[rh.hit.primID]->gradient(p);
         hit.normal = grad.norm() > 1e-12 ? grad.normalized() : Vec3(-dir);
         hit.faceNormal = hit.normal;
         hit.frontFacing = true; // the march only reports entering crossings
