@@ -403,18 +403,17 @@ TEST(Skin, IncrementalRefitMatchesFullRefit) {
     options.voxelSizeMm = test::sanitizedVoxel(1.5, 2.5); // compares two refits: any voxel will do
     FrameCache cache;
     const FrameResult first = sampleFrame(rig, restPose(rig), options, &cache);
-    EXPECT_EQ(first.skin.refitted, first.skin.regions);
+    EXPECT_EQ(first.skin.refittedRegions.size(), first.skin.regions);
     const Pose wave = animationPose(rig, "index-wave", 3);
     const FrameResult cached = sampleFrame(rig, wave, options, &cache);
     const FrameResult fresh = sampleFrame(rig, wave, options);
-    EXPECT_EQ(fresh.skin.refitted, fresh.skin.regions);
+    EXPECT_EQ(fresh.skin.refittedRegions.size(), fresh.skin.regions);
     // Solved again: the index's regions and those fitting points on organs it moves (the first
     // dorsal interosseous reaches the thumb's metacarpal, the tendons slide over the palm), never
     // the ring or the little finger's (docs/skin.md). Measured: 10 of 22 (11 in the clang
     // sanitizer build).
-    EXPECT_GT(cached.skin.refitted, 0u);
-    EXPECT_LE(cached.skin.refitted, cached.skin.regions / 2);
-    ASSERT_EQ(cached.skin.refittedRegions.size(), cached.skin.refitted);
+    EXPECT_GT(cached.skin.refittedRegions.size(), 0u);
+    EXPECT_LE(cached.skin.refittedRegions.size(), cached.skin.regions / 2);
     std::string refitted;
     for (uint32_t r : cached.skin.refittedRegions) {
         const SkinRegion& region = rig.skin.regions[r];
@@ -446,7 +445,7 @@ TEST(Skin, IncrementalRefitMatchesFullRefit) {
     }
     // The same pose again: nothing to solve.
     const FrameResult again = sampleFrame(rig, wave, options, &cache);
-    EXPECT_EQ(again.skin.refitted, 0u);
+    EXPECT_EQ(again.skin.refittedRegions.size(), 0u);
     for (const OrganSampling& o : again.organs) // all but the sign of a few tiles is copied
         EXPECT_LT(o.stats.fieldEvaluations, o.stats.reusedEvaluations / 20) << o.organ;
 }

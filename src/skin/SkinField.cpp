@@ -365,7 +365,6 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         if (!fits[r].hrbf) continue;
         const SkinRegion& region = skin.regions[r];
         ++stats.regions;
-        stats.refitted += solved[r];
         if (solved[r]) stats.refittedRegions.push_back(uint32_t(r));
         const long own = long(fits[r].ownCount);
         regions.emplace_back(

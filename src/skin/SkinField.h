@@ -121,8 +121,9 @@ class SkinFitCache {
 
 struct SkinFrameStats {
     size_t regions = 0;       ///< regions with a fit this frame
-    size_t refitted = 0;      ///< of those, solved this frame (the rest came from the cache)
-    std::vector<uint32_t> refittedRegions; ///< which: indices into rig.skin.regions
+    /// Of those, the ones solved this frame (the rest came from the cache): indices into
+    /// rig.skin.regions.
+    std::vector<uint32_t> refittedRegions;
     size_t points = 0;        ///< control points
     size_t keptPoints = 0;    ///< exposed this frame
     size_t contactPoints = 0; ///< thickness shortened by another digit
