@@ -393,6 +393,43 @@ TEST(BadInputJson, PoseAnimationAndAnatomyKeys) {
     }
 }
 
+// Names and keys from the input are quoted in messages; a control character in them must not
+// break the one line (found by fuzz_anatomy in CI: an unknown key "a\nb" gave a two-line error).
+TEST(BadInputJson, ControlCharactersInNamesAndKeysStayOnOneLine) {
+    const std::string controls = std::string("a\nb\rc\td") + char(0x01) + "e" + char(0x7F);
+    EXPECT_EQ(std::string(Error(controls).what()), "a\\nb\\rc\\td\\x01e\\x7F");
+    EXPECT_EQ(escapeControlCharacters("ok: 'name' \xC3\xA9"), "ok: 'name' \xC3\xA9"); // UTF-8 kept
+    const std::string dir = test::scratchDir("bad_control");
+    const Rig rig = readRigFile(test::builtinRigFile());
+    const std::string path = dir + "/x.json";
+    const std::string head = R"({"format": "handvdb-anatomy", "version": 1, )";
+    struct Case {
+        std::string text, expected;
+        std::function<void()> read;
+    };
+    const std::vector<Case> cases = {
+        {head + R"("a\nb": 1})", "unknown key 'a\\nb'", [&] { readAnatomyFile(path); }},
+        {head + R"("wraps": [{"name": "W", "bone": "2mc", "type": "to\r\nrus"}]})",
+         "unknown wrap type 'to\\r\\nrus'", [&] { readAnatomyFile(path); }},
+        {R"({"wraps": {"W\n": {"bone": "radius", "type": "cone\u001b[31m", "size_mm": [1]}}, "tendons": []})",
+         "wraps.W\\n.type: unknown wrap type 'cone\\x1B[31m'", [&] { readMyoHandTendons(path); }},
+        {R"({"2proxph\n": {"flex": 1}})", "unknown joint(s): '2proxph\\n'",
+         [&] { readPoseFile(rig, path); }},
+        {R"({"interpolation": "\t", "keyframes": [{"frame": 1, "pose": {}}]})",
+         "interpolation: '\\t' is not one of", [&] { readAnimationFile(rig, path); }},
+    };
+    for (const Case& c : cases) {
+        test::writeText(path, c.text);
+        expectOneLine(errorOf(c.read), path, c.expected, c.text);
+    }
+    // Through the command line, where the message is printed.
+    test::writeText(dir + "/pose.json", R"({"2proxph": {"fl\nex": 1}})");
+    expectCliError("sample --rig " + test::builtinRigFile() + " --pose " + dir +
+                       "/pose.json --voxel 2 --out " + dir + "/o.vdb",
+                   dir, {"2proxph: unknown key 'fl\\nex'"});
+    EXPECT_FALSE(fs::exists(dir + "/o.vdb"));
+}
+
 // ---------------------------------------------------------------------------------------------
 // .vdb files
 

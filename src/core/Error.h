@@ -8,9 +8,16 @@
 
 namespace handvdb {
 
+/// @brief `text` with every control character (bytes below 0x20, and 0x7F) written as an escape:
+/// `\n`, `\r`, `\t`, or `\xNN`. Messages quote names and keys from the input (a JSON key may hold
+/// "\n", an OBJ group name a carriage return), and the message must stay one printable line.
+std::string escapeControlCharacters(const std::string& text);
+
 class Error : public std::runtime_error {
   public:
-    explicit Error(const std::string& message) : std::runtime_error(message) {}
+    /// The message is stored with its control characters escaped (escapeControlCharacters).
+    explicit Error(const std::string& message)
+        : std::runtime_error(escapeControlCharacters(message)) {}
 };
 
 } // namespace handvdb

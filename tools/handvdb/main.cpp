@@ -33,7 +33,8 @@ int main(int argc, char** argv) {
             names += (names.empty() ? "" : ", ") + sub->get_name();
         }
         if (!known) {
-            std::cerr << "handvdb: unknown subcommand '" << argv[1] << "' (subcommands: " << names
+            std::cerr << "handvdb: unknown subcommand '"
+                      << handvdb::escapeControlCharacters(argv[1]) << "' (subcommands: " << names
                       << ")\n";
             return 2;
         }
@@ -49,13 +50,14 @@ int main(int argc, char** argv) {
     } catch (const CLI::CallForVersion& e) {
         return app.exit(e);
     } catch (const CLI::ParseError& e) {
-        std::cerr << "handvdb: " << e.what() << " (see handvdb --help)\n";
+        std::cerr << "handvdb: " << handvdb::escapeControlCharacters(e.what())
+                  << " (see handvdb --help)\n";
         return e.get_exit_code() ? e.get_exit_code() : 2;
     } catch (const handvdb::Error& e) {
         std::cerr << "handvdb: error: " << e.what() << "\n";
         return 1;
     } catch (const std::exception& e) {
-        std::cerr << "handvdb: error: " << e.what() << "\n";
+        std::cerr << "handvdb: error: " << handvdb::escapeControlCharacters(e.what()) << "\n";
         return 1;
     }
     return 0;
