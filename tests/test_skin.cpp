@@ -357,6 +357,72 @@ TEST(Skin, OneClosedSurfaceWithoutHandlesInTheRestPoseMyoHand) {
     expectSphereInTheRestPose(myohandSkinRig(dir), 1.0, "MyoHand 1 mm");
 }
 
+// The webs between the fingers: near the knuckles the skin bridges from one finger to the next
+// (skinWebLengthMm) instead of following each phalanx's side down into the gap. A groove is
+// measured along the fingers' dorsal and palmar directions: how far the skin above the midpoint
+// of two neighbouring proximal phalanges' axes lies below the lower of the two fingers' skins, at
+// 10, 20 and 30 % of the phalanges' length (three webs, two sides: 18 grooves). Before the webs
+// the mean was 3.07 mm built-in and 4.58 mm MyoHand (deepest 8.5 and 15.0 mm: a visible pit
+// between MyoHand's middle and ring fingers); with them 2.17 and 1.94 mm (deepest 8.0 and 5.9).
+struct WebGrooves {
+    double meanMm = 0, deepestMm = -1e9;
+};
+WebGrooves webGrooves(const Rig& rig) {
+    const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
+    const auto internal = skinInternalField(rig, world, 4.0);
+    const OrganField skin = skinField(rig, world, internal, internal->organs().front(), 4.0);
+    // Distance (mm) from p along the unit d to the skin's first crossing: 0.1 mm steps (the skin
+    // between close fingers is thin), then bisection.
+    auto height = [&](const Vec3& p, const Vec3& d) {
+        double lo = 0;
+        while (lo < 40 && skin.value(p + (lo + 0.1) * d) <= 0)
+            lo += 0.1;
+        double hi = lo + 0.1;
+        for (int it = 0; it < 12; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (skin.value(p + mid * d) <= 0 ? lo : hi) = mid;
+        }
+        return lo;
+    };
+    WebGrooves out;
+    int count = 0;
+    const char* fingers[] = {"2proxph", "3proxph", "4proxph", "5proxph"};
+    for (int k = 0; k < 3; ++k) {
+        const int a = rig.find(fingers[k]), b = rig.find(fingers[k + 1]);
+        const Vec3 palmar =
+            (world[size_t(a)].linear() * Vec3::UnitY() + world[size_t(b)].linear() * Vec3::UnitY())
+                .normalized();
+        for (double t : {0.1, 0.2, 0.3}) {
+            const Vec3 pa = world[size_t(a)] * Vec3(t * rig.bones[size_t(a)].lengthMm, 0, 0);
+            const Vec3 pb = world[size_t(b)] * Vec3(t * rig.bones[size_t(b)].lengthMm, 0, 0);
+            for (const Vec3& d : {palmar, Vec3(-palmar)}) {
+                const double groove =
+                    std::min(height(pa, d), height(pb, d)) - height(0.5 * (pa + pb), d);
+                out.meanMm += groove;
+                out.deepestMm = std::max(out.deepestMm, groove);
+                ++count;
+            }
+        }
+    }
+    out.meanMm /= count;
+    return out;
+}
+
+TEST(Skin, WebsBridgeTheFingersBases) {
+    const WebGrooves builtin = webGrooves(builtinRig());
+    EXPECT_LT(builtin.meanMm, 2.6);
+    EXPECT_LT(builtin.deepestMm, 10.0);
+    std::cout << "built-in: web grooves mean " << builtin.meanMm << " mm, deepest "
+              << builtin.deepestMm << " mm\n";
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    const WebGrooves myohand = webGrooves(myohandSkinRig(dir));
+    EXPECT_LT(myohand.meanMm, 2.6);
+    EXPECT_LT(myohand.deepestMm, 10.0);
+    std::cout << "MyoHand: web grooves mean " << myohand.meanMm << " mm, deepest "
+              << myohand.deepestMm << " mm\n";
+}
+
 // Index and middle fingers pressed together: their control points stop at the mid-surface
 // between the two digits' bones (soft tissue compressed), and no organ leaves the skin.
 TEST(Skin, FingersPressedTogetherMeetAtTheMidSurface) {

@@ -48,7 +48,7 @@ double digitContactValue(const DigitBoneFields& digits, int c, const Vec3& p) {
 }
 
 PlacedSkinPoint placeSkinPoint(const SkinRegion& region, int bone, const Vec3& posBoneMm,
-                               const std::vector<Rigid>& worldFromBone,
+                               double webLengthMm, const std::vector<Rigid>& worldFromBone,
                                const InternalField& internal, const DigitBoneFields& digits) {
     PlacedSkinPoint out;
     Vec3 q = worldFromBone[size_t(bone)] * posBoneMm, g;
@@ -85,7 +85,11 @@ PlacedSkinPoint placeSkinPoint(const SkinRegion& region, int bone, const Vec3& p
     out.kept = reach >= kExposureFraction * s;
     const double bridge = skinBridgeRadiusMm(region.kind);
     const Vec3 ball = q + bridge * n;
-    const bool otherDigit = region.chain > 0 && digitContactValue(digits, region.chain, ball) > 0;
+    // A finger's side facing another digit keeps its points (the skins meet at contact), except
+    // in the web between the fingers' bases, which the skin bridges like any groove.
+    const bool inWeb = bone == region.bone && posBoneMm.x() < webLengthMm;
+    const bool otherDigit =
+        region.chain > 0 && !inWeb && digitContactValue(digits, region.chain, ball) > 0;
     if (!otherDigit) out.kept = out.kept && internal.value(ball) >= bridge - kBridgeIntrusionMm;
     return out;
 }
@@ -98,7 +102,8 @@ std::vector<PlacedSkinPoint> placeSkinPoints(const Rig& rig,
     std::vector<PlacedSkinPoint> placed(points.size());
     tbb::parallel_for(size_t(0), points.size(), [&](size_t i) {
         const SkinControlPoint& cp = points[i];
-        placed[i] = placeSkinPoint(rig.skin.regions[cp.region], cp.bone, cp.posBoneMm,
+        const SkinRegion& region = rig.skin.regions[cp.region];
+        placed[i] = placeSkinPoint(region, cp.bone, cp.posBoneMm, skinWebLengthMm(rig, region),
                                    worldFromBone, internal, digits);
     });
     return placed;

@@ -51,9 +51,10 @@ std::vector<PlacedSkinPoint> placeSkinPoints(const Rig& rig,
                                              const InternalField& internal,
                                              const DigitBoneFields& digits);
 
-/// @brief The same for one point fixed to `bone` at posBoneMm, owned by `region`.
+/// @brief The same for one point fixed to `bone` at posBoneMm, owned by `region`; webLengthMm is
+/// skinWebLengthMm(rig, region).
 PlacedSkinPoint placeSkinPoint(const SkinRegion& region, int bone, const Vec3& posBoneMm,
-                               const std::vector<Rigid>& worldFromBone,
+                               double webLengthMm, const std::vector<Rigid>& worldFromBone,
                                const InternalField& internal, const DigitBoneFields& digits);
 
 } // namespace handvdb

@@ -62,6 +62,11 @@ KindParameters parametersOf(SkinRegionKind kind) {
     return {3.0, 2.0, 5.0, 16.0, 14.0, 5.0, 10.0};
 }
 
+// The webs between the fingers reach about this fraction of the proximal phalanx from the
+// knuckle: the palmar webs reach about the middle of the phalanx. Chosen on renders of both
+// hands (0.35 left a pit between MyoHand's index and middle fingers, docs/skin.md).
+constexpr double kWebFraction = 0.5;
+
 bool inPalm(SkinRegionKind kind) {
     return kind == SkinRegionKind::Metacarpal || kind == SkinRegionKind::Thenar ||
            kind == SkinRegionKind::Hypothenar || kind == SkinRegionKind::Wrist;
@@ -173,6 +178,11 @@ double skinMaxFitSmoothingMm3(SkinRegionKind kind) {
 
 double skinBridgeRadiusMm(SkinRegionKind kind) {
     return parametersOf(kind).bridgeMm;
+}
+
+double skinWebLengthMm(const Rig& rig, const SkinRegion& region) {
+    if (region.kind != SkinRegionKind::ProximalPhalanx || region.chain < 2) return 0.0;
+    return kWebFraction * rig.bones.at(size_t(region.bone)).lengthMm;
 }
 
 double skinWeightRadiusMm(SkinRegionKind kind) {

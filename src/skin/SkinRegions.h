@@ -64,6 +64,12 @@ double skinMaxFitSmoothingMm3(SkinRegionKind kind);
 /// (mm): soft tissue fills the gaps between tendons, muscles and bones, widest in the palm.
 double skinBridgeRadiusMm(SkinRegionKind kind);
 
+/// @brief How far from its joint (mm, along the bone) a finger's proximal phalanx lies in the
+/// web between the fingers: there the skin bridges to the next finger instead of following the
+/// phalanx's side (SkinPoints). 0 for every other region, and for the thumb, whose web is the
+/// palm's.
+double skinWebLengthMm(const Rig& rig, const SkinRegion& region);
+
 /// @brief Radius (mm) of a control point's weight in its region's blend (SkinField): about two
 /// spacings on the fingers, about three on the palm, where the points bridging the grooves between
 /// tendons are sparse. A region also fits its neighbours' points within this radius.
