@@ -362,8 +362,8 @@ TEST(Skin, OneClosedSurfaceWithoutHandlesInTheRestPoseMyoHand) {
 // measured along the fingers' dorsal and palmar directions: how far the skin above the midpoint
 // of two neighbouring proximal phalanges' axes lies below the lower of the two fingers' skins, at
 // 10, 20 and 30 % of the phalanges' length (three webs, two sides: 18 grooves). Before the webs
-// the mean was 3.07 mm built-in and 4.58 mm MyoHand (deepest 8.5 and 15.0 mm: a visible pit
-// between MyoHand's middle and ring fingers); with them 2.17 and 1.94 mm (deepest 8.0 and 5.9).
+// the mean was 3.07 mm built-in and 4.56 mm MyoHand (deepest 8.5 and 14.9 mm: a visible pit
+// between MyoHand's middle and ring fingers); with them 2.18 and 1.91 mm (deepest 8.0 and 5.8).
 struct WebGrooves {
     double meanMm = 0, deepestMm = -1e9;
 };
