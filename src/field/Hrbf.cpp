@@ -152,7 +152,8 @@ Hrbf Hrbf::fromCoefficients(std::vector<Vec3> centres, std::vector<double> alpha
 
 namespace {
 constexpr size_t kBlock = 8;                // centres per SIMD block
-constexpr size_t kBlockFloats = 7 * kBlock; // x y z alpha beta(x y z)
+// x y z alpha 3alpha -3beta(x y z): the factors of 3 in the kernel are stored, not multiplied.
+constexpr size_t kBlockFloats = 8 * kBlock;
 constexpr size_t kBlockDouble = 4;          // centres per SIMD block in double precision
 constexpr size_t kBlockDoubles = 7 * kBlockDouble;
 // Single precision must agree with double within this (mm) at the probes: below the fits' own
@@ -184,13 +185,17 @@ void Hrbf::pack() {
     };
     std::vector<double> packedDouble(((n + kBlockDouble - 1) / kBlockDouble) * kBlockDoubles, 0.0);
     std::vector<float> packed(((n + kBlock - 1) / kBlock) * kBlockFloats, 0.0f);
-    for (size_t k = 0; k < n; ++k)
-        for (int a = 0; a < 7; ++a) {
+    for (size_t k = 0; k < n; ++k) {
+        for (int a = 0; a < 7; ++a)
             packedDouble[(k / kBlockDouble) * kBlockDoubles + a * kBlockDouble + k % kBlockDouble] =
                 coefficient(k, a);
-            packed[(k / kBlock) * kBlockFloats + a * kBlock + k % kBlock] =
-                float(coefficient(k, a));
-        }
+        float* block = &packed[(k / kBlock) * kBlockFloats + k % kBlock];
+        for (int a = 0; a < 4; ++a)
+            block[a * kBlock] = float(coefficient(k, a));
+        block[4 * kBlock] = float(3.0 * alpha_[k]);
+        for (int a = 0; a < 3; ++a)
+            block[(5 + a) * kBlock] = float(-3.0 * beta_[k][a]);
+    }
     packedDouble_.swap(packedDouble);
     packed_.swap(packed);
     // Probe both precisions near the surface and out to 16 mm along the normals (where the
@@ -224,7 +229,7 @@ double Hrbf::valueAndGradientSingle(const Vec3& p, Vec3& gradientOut) const {
     // r = r2 / sqrt(r2) from the hardware estimate and one Newton step; r2 is kept off zero so
     // that the estimate is finite (at a centre d = 0, so every term is zero anyway).
     const __m256 tiny = _mm256_set1_ps(1e-30f), half = _mm256_set1_ps(0.5f),
-                 threeHalves = _mm256_set1_ps(1.5f), three = _mm256_set1_ps(3.0f);
+                 threeHalves = _mm256_set1_ps(1.5f);
     __m256 f = _mm256_setzero_ps(), gx = f, gy = f, gz = f;
     for (size_t b = 0; b < packed_.size(); b += kBlockFloats) {
         const float* block = &packed_[b];
@@ -232,23 +237,25 @@ double Hrbf::valueAndGradientSingle(const Vec3& p, Vec3& gradientOut) const {
         const __m256 dy = _mm256_sub_ps(qy, _mm256_loadu_ps(block + kBlock));
         const __m256 dz = _mm256_sub_ps(qz, _mm256_loadu_ps(block + 2 * kBlock));
         const __m256 alpha = _mm256_loadu_ps(block + 3 * kBlock);
-        const __m256 bx = _mm256_loadu_ps(block + 4 * kBlock);
-        const __m256 by = _mm256_loadu_ps(block + 5 * kBlock);
-        const __m256 bz = _mm256_loadu_ps(block + 6 * kBlock);
+        const __m256 alpha3 = _mm256_loadu_ps(block + 4 * kBlock);
+        const __m256 bx = _mm256_loadu_ps(block + 5 * kBlock); // -3 beta
+        const __m256 by = _mm256_loadu_ps(block + 6 * kBlock);
+        const __m256 bz = _mm256_loadu_ps(block + 7 * kBlock);
         const __m256 r2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
         const __m256 r2c = _mm256_max_ps(r2, tiny);
         __m256 invR = _mm256_rsqrt_ps(r2c);
         invR = _mm256_mul_ps(invR, _mm256_fnmadd_ps(_mm256_mul_ps(half, r2c),
                                                     _mm256_mul_ps(invR, invR), threeHalves));
         const __m256 r = _mm256_mul_ps(r2, invR);
+        // bd = -3 (beta . d)
         const __m256 bd = _mm256_fmadd_ps(bz, dz, _mm256_fmadd_ps(by, dy, _mm256_mul_ps(bx, dx)));
         // f += alpha r^3 - 3 r (beta . d)
-        f = _mm256_fmadd_ps(r, _mm256_fmsub_ps(alpha, r2, _mm256_mul_ps(three, bd)), f);
-        // grad += 3 [(alpha r - (beta . d) / r) d - r beta]   (the 3 is applied once at the end)
-        const __m256 s = _mm256_fmsub_ps(alpha, r, _mm256_mul_ps(bd, invR));
-        gx = _mm256_fmadd_ps(s, dx, _mm256_fnmadd_ps(r, bx, gx));
-        gy = _mm256_fmadd_ps(s, dy, _mm256_fnmadd_ps(r, by, gy));
-        gz = _mm256_fmadd_ps(s, dz, _mm256_fnmadd_ps(r, bz, gz));
+        f = _mm256_fmadd_ps(r, _mm256_fmadd_ps(alpha, r2, bd), f);
+        // grad += (3 alpha r - 3 (beta . d) / r) d - 3 r beta
+        const __m256 s = _mm256_fmadd_ps(alpha3, r, _mm256_mul_ps(bd, invR));
+        gx = _mm256_fmadd_ps(s, dx, _mm256_fmadd_ps(r, bx, gx));
+        gy = _mm256_fmadd_ps(s, dy, _mm256_fmadd_ps(r, by, gy));
+        gz = _mm256_fmadd_ps(s, dz, _mm256_fmadd_ps(r, bz, gz));
     }
     auto sum = [](__m256 v) {
         alignas(32) float lanes[8];
@@ -258,7 +265,7 @@ double Hrbf::valueAndGradientSingle(const Vec3& p, Vec3& gradientOut) const {
             total += double(x);
         return total;
     };
-    gradientOut = a_ + 3.0 * Vec3(sum(gx), sum(gy), sum(gz));
+    gradientOut = a_ + Vec3(sum(gx), sum(gy), sum(gz));
     return (a_.dot(q) + b_ + sum(f)) * scale_;
 #else
     return valueAndGradientDouble(p, gradientOut);
