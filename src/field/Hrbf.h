@@ -87,7 +87,8 @@ class Hrbf {
     double scale_ = 1.0;
 
     // The coefficients in blocks of 8 (float) or 4 (double) centres, structure of arrays:
-    // x[] y[] z[] alpha[] beta x[] y[] z[] (padding centres have zero coefficients).
+    // double x[] y[] z[] alpha[] beta x[] y[] z[]; float x[] y[] z[] alpha[] 3 alpha[] and -3 beta
+    // x[] y[] z[] (the kernel's factors stored, not multiplied). Padding centres are all zero.
     // packed_ empty: float is not accurate enough for this HRBF, evaluate in double.
     std::vector<float> packed_;
     std::vector<double> packedDouble_;
