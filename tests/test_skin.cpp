@@ -363,7 +363,7 @@ TEST(Skin, OneClosedSurfaceWithoutHandlesInTheRestPoseMyoHand) {
 // of two neighbouring proximal phalanges' axes lies below the lower of the two fingers' skins, at
 // 10, 20 and 30 % of the phalanges' length (three webs, two sides: 18 grooves). Before the webs
 // the mean was 3.07 mm built-in and 4.56 mm MyoHand (deepest 8.5 and 14.9 mm: a visible pit
-// between MyoHand's middle and ring fingers); with them 2.18 and 1.91 mm (deepest 8.0 and 5.8).
+// between MyoHand's middle and ring fingers); with them 2.15 and 1.91 mm (deepest 8.0 and 5.8).
 struct WebGrooves {
     double meanMm = 0, deepestMm = -1e9;
 };

@@ -87,7 +87,7 @@ PlacedSkinPoint placeSkinPoint(const SkinRegion& region, int bone, const Vec3& p
     const Vec3 ball = q + bridge * n;
     // A finger's side facing another digit keeps its points (the skins meet at contact), except
     // in the web between the fingers' bases, which the skin bridges like any groove.
-    const bool inWeb = bone == region.bone && posBoneMm.x() < webLengthMm;
+    const bool inWeb = webLengthMm > 0 && bone == region.bone && posBoneMm.x() < webLengthMm;
     const bool otherDigit =
         region.chain > 0 && !inWeb && digitContactValue(digits, region.chain, ball) > 0;
     if (!otherDigit) out.kept = out.kept && internal.value(ball) >= bridge - kBridgeIntrusionMm;
