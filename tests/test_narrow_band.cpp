@@ -100,6 +100,67 @@ TEST(NarrowBand, AnalyticSphereIsAValidLevelSet) {
     EXPECT_GT(acc.getValue(openvdb::Coord(1000, 0, 0)), 0.f);
 }
 
+// A ball in a spherical socket (a hollow sphere around it), the shape of a joint: checkLevelSet's
+// Eikonal check (9) rejects the level set of two surfaces closer than about a voxel, whoever
+// makes it. OpenVDB's own exact spheres joined by its CSG fail it as ours do; from 1.5 voxels
+// on, both pass. Why issue 2's bone grids pass checks 1-8 and flag a few voxels per ten
+// thousand at the joints (docs/performance.md, "Eikonal check at joints").
+namespace {
+class SocketPrimitive : public SpherePrimitive {
+  public:
+    SocketPrimitive(Vec3 c, double innerR, double outerR)
+        : SpherePrimitive(c, outerR), c_(c), innerR_(innerR) {}
+    double value(const Vec3& p) const override {
+        return std::max(SpherePrimitive::value(p), innerR_ - (p - c_).norm());
+    }
+    uint64_t fingerprint() const override {
+        return Fingerprint().add(SpherePrimitive::fingerprint()).add(innerR_).value();
+    }
+
+  private:
+    Vec3 c_;
+    double innerR_;
+};
+} // namespace
+
+TEST(NarrowBand, EikonalCheckRejectsAJointCloserThanAVoxelWhoeverSamplesIt) {
+    using openvdb::tools::createLevelSetSphere;
+    const float h = 0.5f, ballR = 5.f, outerR = 9.f;
+    const openvdb::Vec3f c(0.013f, 0.007f, 0.003f); // off the voxel lattice
+    const Vec3 centre(c.x(), c.y(), c.z());
+    for (const float gapVoxels : {0.5f, 1.0f, 1.5f, 2.0f}) {
+        const float innerR = ballR + gapVoxels * h;
+        auto openvdbGrid = createLevelSetSphere<openvdb::FloatGrid>(outerR, c, h);
+        openvdb::tools::csgDifference(*openvdbGrid,
+                                      *createLevelSetSphere<openvdb::FloatGrid>(innerR, c, h));
+        openvdb::tools::csgUnion(*openvdbGrid,
+                                 *createLevelSetSphere<openvdb::FloatGrid>(ballR, c, h));
+
+        const OrganField field("bone", {std::make_shared<SpherePrimitive>(centre, ballR),
+                                        std::make_shared<SocketPrimitive>(centre, innerR, outerR)});
+        NarrowBandOptions opt;
+        opt.voxelSizeMm = h;
+        auto ours = sampleNarrowBand(
+            field,
+            {centre + Vec3(ballR, 0, 0), centre + Vec3(outerR, 0, 0), centre + Vec3(innerR, 0, 0)},
+            "bone", opt);
+        EXPECT_EQ(levelSetProblems(*ours, 8), "") << gapVoxels;
+        const size_t flaggedOpenvdb = eikonalViolations(*openvdbGrid);
+        const size_t flaggedOurs = eikonalViolations(*ours);
+        std::printf("gap %.1f voxels: Eikonal flags OpenVDB %zu of %zu, ours %zu of %zu\n",
+                    gapVoxels, flaggedOpenvdb, size_t(openvdbGrid->activeVoxelCount()), flaggedOurs,
+                    size_t(ours->activeVoxelCount()));
+        if (gapVoxels <= 1.0f) {
+            EXPECT_GT(flaggedOpenvdb, 0u) << gapVoxels;
+            EXPECT_NE(levelSetProblems(*openvdbGrid), "") << gapVoxels;
+            EXPECT_GT(flaggedOurs, 0u) << gapVoxels;
+        } else {
+            EXPECT_EQ(levelSetProblems(*openvdbGrid), "") << gapVoxels;
+            EXPECT_EQ(levelSetProblems(*ours), "") << gapVoxels;
+        }
+    }
+}
+
 // A function 12x steeper than a distance: at 0.5 mm voxels it changes by 6 mm per voxel, so at
 // most places no voxel next to the surface reads within the band (1.5 mm). The sampler keeps the
 // voxels on both sides of each such sign change, and the renormalisation gives them distances:
