@@ -497,11 +497,19 @@ TEST(Skin, IncrementalRefitMatchesFullRefit) {
         EXPECT_EQ(a->activeVoxelCount(), b->activeVoxelCount()) << a->getName();
         EXPECT_EQ(test::differingValues(*a, *b), 0u) << a->getName();
         EXPECT_EQ(test::differingValues(*b, *a), 0u) << a->getName();
-        // Bones, tendons and muscles were evaluated again only near the index finger and the
-        // tendons it pulls. The skin copies little: the regions refitted because their fits
-        // interpolate the index's points reach over nearly all of it (docs/performance.md).
+        // Tendons and muscles were evaluated again only near the index finger and the tendons
+        // it pulls. The skin copies little: the regions refitted because their fits interpolate
+        // the index's points reach over nearly all of it (docs/performance.md). The bones are
+        // not evaluated at all: their rest grids are moved, only the index's three phalanges.
         const NarrowBandStats& s = cached.organs[g].stats;
         const size_t all = fresh.organs[g].stats.fieldEvaluations;
+        if (a->getName() == "bone") {
+            EXPECT_GT(all, 0u);
+            EXPECT_EQ(s.fieldEvaluations, 0u);
+            EXPECT_EQ(cached.organs[g].bonesMoved, 3u);
+            EXPECT_EQ(fresh.organs[g].bonesMoved, 3u);
+            continue;
+        }
         EXPECT_EQ(s.fieldEvaluations + s.reusedEvaluations, all) << a->getName();
         if (a->getName() != "skin") {
             EXPECT_GT(s.reusedEvaluations, all / 3) << a->getName();
@@ -512,6 +520,12 @@ TEST(Skin, IncrementalRefitMatchesFullRefit) {
     // The same pose again: nothing to solve.
     const FrameResult again = sampleFrame(rig, wave, options, &cache);
     EXPECT_EQ(again.skin.refittedRegions.size(), 0u);
-    for (const OrganSampling& o : again.organs) // all but the sign of a few tiles is copied
-        EXPECT_LT(o.stats.fieldEvaluations, o.stats.reusedEvaluations / 20) << o.organ;
+    for (const OrganSampling& o : again.organs) { // all but the sign of a few tiles is copied
+        if (o.organ == "bone") {
+            EXPECT_EQ(o.bonesMoved, 0u);
+            EXPECT_EQ(o.stats.fieldEvaluations, 0u);
+        } else {
+            EXPECT_LT(o.stats.fieldEvaluations, o.stats.reusedEvaluations / 20) << o.organ;
+        }
+    }
 }

@@ -68,25 +68,47 @@ FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& op
     // The skin's time includes placing its points and fitting its regions.
     const auto organs = organFields(rig, pose, frameMarginMm(options),
                                     cache ? &cache->skinFits : nullptr, &frame.skin);
+    const std::vector<Rigid> world = worldFromBone(rig, pose);
     for (const auto& [name, field] : organs) {
         const auto t0 = std::chrono::steady_clock::now();
         OrganSampling sampling{name, {}, 0};
-        NarrowBandOptions organOptions = nb;
-        NarrowBandReuse reuse;
-        if (cache) {
-            organOptions.keepEvaluated = true;
-            const auto earlier = cache->organs.find(name);
-            if (earlier != cache->organs.end()) {
-                reuse.evaluated = earlier->second.evaluated;
-                reuse.changedBoundsMm = changedBounds(field, earlier->second.field);
-                organOptions.reuse = &reuse;
+        if (name == "bone") {
+            // Bones are rigid: each is sampled once in the rest pose and moved.
+            RestBoneLevelSets fresh;
+            const bool reuseRest = cache && !cache->restBones.bones.empty() &&
+                                   cache->restBones.voxelSizeMm == nb.voxelSizeMm &&
+                                   cache->restBones.halfWidthVoxels == nb.halfWidthVoxels;
+            if (!reuseRest) {
+                fresh = restBoneLevelSets(rig, nb, frameMarginMm(options));
+                sampling.stats.fieldEvaluations = fresh.stats.fieldEvaluations;
+                sampling.stats.waves = fresh.stats.waves;
+                if (cache) {
+                    cache->restBones = fresh;
+                    cache->movedBones = MovedBoneLevelSets();
+                }
             }
-        }
-        frame.grids.push_back(
-            sampleNarrowBand(field, field.surfacePoints(), name, organOptions, &sampling.stats));
-        if (cache) {
-            cache->organs[name] = FrameCache::Organ{field, sampling.stats.evaluated};
-            sampling.stats.evaluated.reset(); // the cache holds it; the result need not
+            const RestBoneLevelSets& rest = reuseRest || cache ? cache->restBones : fresh;
+            frame.grids.push_back(posedBoneLevelSet(
+                rest, world, cache ? &cache->movedBones : nullptr, &sampling.bonesMoved));
+            sampling.stats.activeVoxels = size_t(frame.grids.back()->activeVoxelCount());
+        } else {
+            NarrowBandOptions organOptions = nb;
+            NarrowBandReuse reuse;
+            if (cache) {
+                organOptions.keepEvaluated = true;
+                const auto earlier = cache->organs.find(name);
+                if (earlier != cache->organs.end()) {
+                    reuse.evaluated = earlier->second.evaluated;
+                    reuse.changedBoundsMm = changedBounds(field, earlier->second.field);
+                    organOptions.reuse = &reuse;
+                }
+            }
+            frame.grids.push_back(sampleNarrowBand(field, field.surfacePoints(), name, organOptions,
+                                                   &sampling.stats));
+            if (cache) {
+                cache->organs[name] = FrameCache::Organ{field, sampling.stats.evaluated};
+                sampling.stats.evaluated.reset(); // the cache holds it; the result need not
+            }
         }
         sampling.seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() +

@@ -4,6 +4,7 @@
 /// function, sample it into a sparse level set. Grids are named after the organs ("bone", ...).
 
 #include "io/RigFile.h"
+#include "pipeline/BoneLevelSet.h"
 #include "skeleton/Pose.h"
 #include "skin/SkinField.h"
 #include "volume/NarrowBandSampler.h"
@@ -23,8 +24,9 @@ struct FrameOptions {
 
 struct OrganSampling {
     std::string organ;
-    NarrowBandStats stats;
+    NarrowBandStats stats; ///< for the bones: the rest grids' sampling, when done this frame
     double seconds = 0;
+    size_t bonesMoved = 0; ///< the bone organ: bones resampled from their rest grid this frame
 };
 
 struct FrameResult {
@@ -43,16 +45,19 @@ double estimateFrameBytes(const Rig& rig, const FrameOptions& options);
 /// (organFields' marginMm): max(4, (half width + 1) x voxel size), so that the band is covered.
 double frameMarginMm(const FrameOptions& options);
 
-/// @brief What a frame of a sequence leaves for the next: the skin's region fits, and each
-/// organ's function with the raw values its sampling evaluated. The next frame solves only the
-/// skin regions that did not move rigidly, and copies the raw values wherever no primitive of the
-/// organ changed (changedBounds) instead of evaluating them again: where one finger moves, the
-/// bones, tendons and muscles are evaluated only near it (the skin mostly everywhere: its refitted
-/// regions reach far, docs/performance.md). Frames are the same with or without it, voxel for
-/// voxel.
+/// @brief What a frame of a sequence leaves for the next: each bone's level set in the rest
+/// pose and as last moved (the bones' grid of a frame is their union, BoneLevelSet.h: only the
+/// bones that moved are resampled), the skin's region fits, and each other organ's function with
+/// the raw values its sampling evaluated. The next frame solves only the skin regions that did
+/// not move rigidly, and copies the raw values wherever no primitive of the organ changed
+/// (changedBounds) instead of evaluating them again: where one finger moves, the tendons and
+/// muscles are evaluated only near it (the skin mostly everywhere: its refitted regions reach
+/// far, docs/performance.md). Frames are the same with or without it, voxel for voxel.
 /// For one rig (the bones' primitives point into it): use a new cache for another rig.
 struct FrameCache {
     SkinFitCache skinFits;
+    RestBoneLevelSets restBones; ///< empty until a frame is sampled; redone at another voxel size
+    MovedBoneLevelSets movedBones;
     struct Organ {
         OrganField field;
         openvdb::FloatGrid::Ptr evaluated;

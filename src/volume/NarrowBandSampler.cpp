@@ -21,57 +21,6 @@ using openvdb::Coord;
 
 namespace {
 
-// Renormalised values may leave the band: those voxels become inactive +-background; so do
-// voxels farther than the half width (in voxels, along the axes and diagonals) from every sign
-// change: the function is small there (the skin's blend between organs can be) but no surface
-// is near, and the renormalisation's few steps would take long to say so.
-void trimBand(openvdb::FloatGrid& grid, int halfWidthVoxels) {
-    const float background = grid.background();
-    // Voxels at a sign change (both ends of each face-neighbour pair), found in parallel per leaf.
-    std::vector<const openvdb::FloatTree::LeafNodeType*> leaves;
-    for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf)
-        leaves.push_back(leaf.getLeaf());
-    std::vector<std::vector<Coord>> perLeaf(leaves.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size()),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                          auto acc = grid.getConstAccessor();
-                          for (size_t l = r.begin(); l != r.end(); ++l)
-                              for (auto it = leaves[l]->cbeginValueOn(); it; ++it) {
-                                  const bool inside = *it < 0;
-                                  const Coord c = it.getCoord();
-                                  for (int axis = 0; axis < 3; ++axis) {
-                                      Coord n = c;
-                                      n[axis] += 1;
-                                      if ((acc.getValue(n) < 0) != inside) {
-                                          perLeaf[l].push_back(c);
-                                          perLeaf[l].push_back(n);
-                                      }
-                                  }
-                              }
-                      });
-    openvdb::MaskGrid nearSurface;
-    {
-        auto mask = nearSurface.getAccessor();
-        for (const auto& coords : perLeaf)
-            for (const Coord& c : coords)
-                mask.setValueOn(c);
-    }
-    openvdb::tools::dilateActiveValues(nearSurface.tree(), halfWidthVoxels,
-                                       openvdb::tools::NN_FACE_EDGE_VERTEX,
-                                       openvdb::tools::IGNORE_TILES);
-    auto nearAcc = nearSurface.getConstAccessor();
-    for (auto leaf = grid.tree().beginLeaf(); leaf; ++leaf) {
-        for (auto it = leaf->beginValueOn(); it; ++it) {
-            const float v = it.getValue();
-            if (!(std::abs(v) < background) || !nearAcc.isValueOn(it.getCoord())) {
-                it.setValue(v < 0 ? -background : background);
-                it.setValueOff();
-            }
-        }
-    }
-    openvdb::tools::pruneLevelSet(grid.tree());
-}
-
 struct SteepCrossing {
     Coord a, b;
     float va, vb;
@@ -361,10 +310,61 @@ void renormalize(openvdb::FloatGrid& grid, double halfWidthVoxels) {
     tracker.setTemporalScheme(openvdb::math::TVD_RK1);
     tracker.setNormCount(int(std::ceil(2 * halfWidthVoxels)) + 2);
     tracker.normalize();
-    trimBand(grid, int(std::ceil(halfWidthVoxels)));
+    trimLevelSetBand(grid, int(std::ceil(halfWidthVoxels)));
 }
 
 } // namespace
+
+// Renormalised values may leave the band: those voxels become inactive +-background; so do
+// voxels farther than the half width (in voxels, along the axes and diagonals) from every sign
+// change: the function is small there (the skin's blend between organs can be) but no surface
+// is near, and the renormalisation's few steps would take long to say so.
+void trimLevelSetBand(openvdb::FloatGrid& grid, int halfWidthVoxels) {
+    const float background = grid.background();
+    // Voxels at a sign change (both ends of each face-neighbour pair), found in parallel per leaf.
+    std::vector<const openvdb::FloatTree::LeafNodeType*> leaves;
+    for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf)
+        leaves.push_back(leaf.getLeaf());
+    std::vector<std::vector<Coord>> perLeaf(leaves.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size()),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          auto acc = grid.getConstAccessor();
+                          for (size_t l = r.begin(); l != r.end(); ++l)
+                              for (auto it = leaves[l]->cbeginValueOn(); it; ++it) {
+                                  const bool inside = *it < 0;
+                                  const Coord c = it.getCoord();
+                                  for (int axis = 0; axis < 3; ++axis) {
+                                      Coord n = c;
+                                      n[axis] += 1;
+                                      if ((acc.getValue(n) < 0) != inside) {
+                                          perLeaf[l].push_back(c);
+                                          perLeaf[l].push_back(n);
+                                      }
+                                  }
+                              }
+                      });
+    openvdb::MaskGrid nearSurface;
+    {
+        auto mask = nearSurface.getAccessor();
+        for (const auto& coords : perLeaf)
+            for (const Coord& c : coords)
+                mask.setValueOn(c);
+    }
+    openvdb::tools::dilateActiveValues(nearSurface.tree(), halfWidthVoxels,
+                                       openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                       openvdb::tools::IGNORE_TILES);
+    auto nearAcc = nearSurface.getConstAccessor();
+    for (auto leaf = grid.tree().beginLeaf(); leaf; ++leaf) {
+        for (auto it = leaf->beginValueOn(); it; ++it) {
+            const float v = it.getValue();
+            if (!(std::abs(v) < background) || !nearAcc.isValueOn(it.getCoord())) {
+                it.setValue(v < 0 ? -background : background);
+                it.setValueOff();
+            }
+        }
+    }
+    openvdb::tools::pruneLevelSet(grid.tree());
+}
 
 openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
                                          const std::vector<Vec3>& seedPointsMm,

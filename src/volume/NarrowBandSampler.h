@@ -59,6 +59,12 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
 /// @brief checkLevelSet's verdict (checks 1..checks), empty when the grid is a valid level set.
 std::string levelSetProblems(const openvdb::FloatGrid& grid, int checks = 9);
 
+/// @brief Makes inactive (+-background, the voxel's sign) every active voxel whose value reaches
+/// the background or that lies farther than halfWidthVoxels (along the axes and diagonals) from
+/// every sign change between face neighbours: the band the sampler leaves, for grids made
+/// otherwise (moved, volume/MoveLevelSet.h).
+void trimLevelSetBand(openvdb::FloatGrid& grid, int halfWidthVoxels);
+
 /// @brief Zero-crossing voxels whose gradient norm checkLevelSet's Eikonal test rejects.
 size_t eikonalViolations(const openvdb::FloatGrid& grid);
 

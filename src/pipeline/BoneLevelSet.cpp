@@ -1,0 +1,79 @@
+#include "pipeline/BoneLevelSet.h"
+
+#include "core/Error.h"
+#include "organs/BoneField.h"
+#include "volume/MoveLevelSet.h"
+
+#include <tbb/parallel_for.h>
+
+namespace handvdb {
+
+RestBoneLevelSets restBoneLevelSets(const Rig& rig, const NarrowBandOptions& options,
+                                    double marginMm) {
+    RestBoneLevelSets rest;
+    rest.voxelSizeMm = options.voxelSizeMm;
+    rest.halfWidthVoxels = options.halfWidthVoxels;
+    rest.worldFromBoneRest = worldFromBone(rig, restPose(rig));
+    const OrganField all = boneField(rig, rest.worldFromBoneRest, marginMm + options.voxelSizeMm);
+    NarrowBandOptions wide = options;
+    wide.halfWidthVoxels = options.halfWidthVoxels + 1;
+    const float background = float(options.halfWidthVoxels * options.voxelSizeMm);
+    for (size_t i = 0; i < rig.bones.size(); ++i) {
+        OrganField one("bone", {all.primitives()[i]});
+        std::vector<Vec3> seeds;
+        for (const Vec3& c : rig.bones[i].hrbf.centres())
+            seeds.push_back(rest.worldFromBoneRest[i] * c);
+        NarrowBandStats stats;
+        rest.sources.push_back(sampleNarrowBand(one, seeds, "bone", wide, &stats));
+        rest.bones.push_back(moveLevelSet(*rest.sources.back(), Rigid::Identity(), background));
+        rest.stats.fieldEvaluations += stats.fieldEvaluations;
+        rest.stats.activeVoxels += size_t(rest.bones.back()->activeVoxelCount());
+        rest.stats.waves = std::max(rest.stats.waves, stats.waves);
+    }
+    return rest;
+}
+
+openvdb::FloatGrid::Ptr posedBoneLevelSet(const RestBoneLevelSets& rest,
+                                          const std::vector<Rigid>& worldFromBone,
+                                          MovedBoneLevelSets* moved, size_t* movedBonesOut) {
+    const size_t n = rest.bones.size();
+    if (worldFromBone.size() != n || n == 0)
+        throw Error("posedBoneLevelSet: one transform per bone, at least one bone");
+    if (moved && moved->bones.size() != n) {
+        moved->bones.assign(n, nullptr);
+        moved->movedFromRest.assign(n, Rigid::Identity());
+    }
+    // A bone at its rest transform, bit for bit, is not resampled at all.
+    std::vector<Rigid> movedFromRest(n);
+    std::vector<char> atRest(n);
+    for (size_t i = 0; i < n; ++i) {
+        atRest[i] = worldFromBone[i].matrix() == rest.worldFromBoneRest[i].matrix();
+        movedFromRest[i] =
+            atRest[i] ? Rigid::Identity() : worldFromBone[i] * rest.worldFromBoneRest[i].inverse();
+    }
+    std::vector<openvdb::FloatGrid::ConstPtr> posed(n);
+    std::vector<size_t> toMove;
+    for (size_t i = 0; i < n; ++i) {
+        if (atRest[i])
+            posed[i] = rest.bones[i];
+        else if (moved && moved->bones[i] &&
+                 moved->movedFromRest[i].matrix() == movedFromRest[i].matrix())
+            posed[i] = moved->bones[i];
+        else
+            toMove.push_back(i);
+    }
+    const float background = rest.bones.front()->background();
+    tbb::parallel_for(size_t(0), toMove.size(), [&](size_t k) {
+        const size_t i = toMove[k];
+        posed[i] = moveLevelSet(*rest.sources[i], movedFromRest[i], background);
+    });
+    if (moved)
+        for (size_t i = 0; i < n; ++i) {
+            moved->bones[i] = posed[i];
+            moved->movedFromRest[i] = movedFromRest[i];
+        }
+    if (movedBonesOut) *movedBonesOut += toMove.size();
+    return unionOfLevelSets(posed, "bone");
+}
+
+} // namespace handvdb
