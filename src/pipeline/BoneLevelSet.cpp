@@ -6,6 +6,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+
 namespace handvdb {
 
 RestBoneLevelSets restBoneLevelSets(const Rig& rig, const NarrowBandOptions& options,
@@ -14,6 +16,8 @@ RestBoneLevelSets restBoneLevelSets(const Rig& rig, const NarrowBandOptions& opt
     rest.voxelSizeMm = options.voxelSizeMm;
     rest.halfWidthVoxels = options.halfWidthVoxels;
     rest.worldFromBoneRest = worldFromBone(rig, restPose(rig));
+    // One voxel more band than the output (so that a moved voxel interpolates from inside the
+    // band), and the primitives' bounds one voxel wider to cover it.
     const OrganField all = boneField(rig, rest.worldFromBoneRest, marginMm + options.voxelSizeMm);
     NarrowBandOptions wide = options;
     wide.halfWidthVoxels = options.halfWidthVoxels + 1;
