@@ -22,17 +22,24 @@ RestBoneLevelSets restBoneLevelSets(const Rig& rig, const NarrowBandOptions& opt
     NarrowBandOptions wide = options;
     wide.halfWidthVoxels = options.halfWidthVoxels + 1;
     const float background = float(options.halfWidthVoxels * options.voxelSizeMm);
-    for (size_t i = 0; i < rig.bones.size(); ++i) {
+    // The bones side by side: each one's flood and renormalisation are too small to keep both
+    // cores busy alone. Each grid is the same as sampled alone.
+    const size_t n = rig.bones.size();
+    rest.sources.resize(n);
+    rest.bones.resize(n);
+    std::vector<NarrowBandStats> stats(n);
+    tbb::parallel_for(size_t(0), n, [&](size_t i) {
         OrganField one("bone", {all.primitives()[i]});
         std::vector<Vec3> seeds;
         for (const Vec3& c : rig.bones[i].hrbf.centres())
             seeds.push_back(rest.worldFromBoneRest[i] * c);
-        NarrowBandStats stats;
-        rest.sources.push_back(sampleNarrowBand(one, seeds, "bone", wide, &stats));
-        rest.bones.push_back(moveLevelSet(*rest.sources.back(), Rigid::Identity(), background));
-        rest.stats.fieldEvaluations += stats.fieldEvaluations;
-        rest.stats.activeVoxels += size_t(rest.bones.back()->activeVoxelCount());
-        rest.stats.waves = std::max(rest.stats.waves, stats.waves);
+        rest.sources[i] = sampleNarrowBand(one, seeds, "bone", wide, &stats[i]);
+        rest.bones[i] = moveLevelSet(*rest.sources[i], Rigid::Identity(), background);
+    });
+    for (size_t i = 0; i < n; ++i) {
+        rest.stats.fieldEvaluations += stats[i].fieldEvaluations;
+        rest.stats.activeVoxels += size_t(rest.bones[i]->activeVoxelCount());
+        rest.stats.waves = std::max(rest.stats.waves, stats[i].waves);
     }
     return rest;
 }

@@ -87,7 +87,7 @@ FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& op
                     cache->movedBones = MovedBoneLevelSets();
                 }
             }
-            const RestBoneLevelSets& rest = reuseRest || cache ? cache->restBones : fresh;
+            const RestBoneLevelSets& rest = cache ? cache->restBones : fresh;
             frame.grids.push_back(posedBoneLevelSet(
                 rest, world, cache ? &cache->movedBones : nullptr, &sampling.bonesMoved));
             sampling.stats.activeVoxels = size_t(frame.grids.back()->activeVoxelCount());
