@@ -163,6 +163,26 @@ constexpr double kSinglePrecisionToleranceMm = 0.01;
 // zero set, and everything within 0.04 mm of it, is the double-precision HRBF's (root finding,
 // shadow rays and the fits' interpolation see no rounding noise).
 constexpr double kDoublePrecisionBandMm = 0.05;
+
+#ifdef HANDVDB_HRBF_AVX2
+// The lanes of four accumulators summed in double, in registers: (sum f, sum x, sum y, sum z).
+// A store and a scalar loop over the 32 lanes cost about as much as 25 centres' work.
+__m256d sumLanes(__m256d f, __m256d x, __m256d y, __m256d z) {
+    const __m256d fx = _mm256_hadd_pd(f, x); // f0+f1 x0+x1 f2+f3 x2+x3
+    const __m256d yz = _mm256_hadd_pd(y, z);
+    return _mm256_add_pd(_mm256_permute2f128_pd(fx, yz, 0x20),
+                         _mm256_permute2f128_pd(fx, yz, 0x31));
+}
+
+__m256d widenedSum(__m256 v) {
+    return _mm256_add_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(v)),
+                         _mm256_cvtps_pd(_mm256_extractf128_ps(v, 1)));
+}
+
+__m256d sumLanes(__m256 f, __m256 x, __m256 y, __m256 z) {
+    return sumLanes(widenedSum(f), widenedSum(x), widenedSum(y), widenedSum(z));
+}
+#endif
 } // namespace
 
 void Hrbf::pack() {
@@ -257,16 +277,10 @@ double Hrbf::valueAndGradientSingle(const Vec3& p, Vec3& gradientOut) const {
         gy = _mm256_fmadd_ps(s, dy, _mm256_fmadd_ps(r, by, gy));
         gz = _mm256_fmadd_ps(s, dz, _mm256_fmadd_ps(r, bz, gz));
     }
-    auto sum = [](__m256 v) {
-        alignas(32) float lanes[8];
-        _mm256_store_ps(lanes, v);
-        double total = 0;
-        for (float x : lanes)
-            total += double(x);
-        return total;
-    };
-    gradientOut = a_ + Vec3(sum(gx), sum(gy), sum(gz));
-    return (a_.dot(q) + b_ + sum(f)) * scale_;
+    alignas(32) double sums[4];
+    _mm256_store_pd(sums, sumLanes(f, gx, gy, gz));
+    gradientOut = a_ + Vec3(sums[1], sums[2], sums[3]);
+    return (a_.dot(q) + b_ + sums[0]) * scale_;
 #else
     return valueAndGradientDouble(p, gradientOut);
 #endif
@@ -313,13 +327,10 @@ double Hrbf::valueAndGradientDouble(const Vec3& p, Vec3& gradientOut) const {
             gy = _mm256_fmadd_pd(s, dy, _mm256_fnmadd_pd(r, by, gy));
             gz = _mm256_fmadd_pd(s, dz, _mm256_fnmadd_pd(r, bz, gz));
         }
-        auto sum = [](__m256d v) {
-            alignas(32) double lanes[4];
-            _mm256_store_pd(lanes, v);
-            return (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
-        };
-        gradientOut = a_ + 3.0 * Vec3(sum(gx), sum(gy), sum(gz));
-        return (a_.dot(q) + b_ + sum(f)) * scale_;
+        alignas(32) double sums[4];
+        _mm256_store_pd(sums, sumLanes(f, gx, gy, gz));
+        gradientOut = a_ + 3.0 * Vec3(sums[1], sums[2], sums[3]);
+        return (a_.dot(q) + b_ + sums[0]) * scale_;
     }
 #endif
     return valueAndGradientReference(p, gradientOut);

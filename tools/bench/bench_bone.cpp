@@ -16,6 +16,10 @@
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#endif
+
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -62,6 +66,58 @@ std::string cpuModel() {
 // 2 FMA units x 4 doubles x 2 flops x clock.
 double peakGflopsPerCore() { return 2.0 * 4.0 * 2.0 * cpuGhz(); }
 double peakSingleGflopsPerCore() { return 2.0 * 8.0 * 2.0 * cpuGhz(); }
+
+// Single-precision FMA throughput of one core measured in this run (GFLOPS): twelve independent
+// chains of 8-wide FMAs, enough to cover the FMA latency on every x86 core with two FMA units.
+// /proc/cpuinfo's clock is the base clock; a boosting core runs faster, so the kernel's fraction
+// of the assumed peak can exceed 1, and its fraction of this measured peak cannot.
+double measuredSinglePeakGflopsPerCore(int repeats) {
+#if defined(__AVX2__) && defined(__FMA__)
+    constexpr long kIterations = 20'000'000, kChains = 12;
+    float out = 0;
+    const double seconds = handvdb::bench::bestSeconds(
+        [&] {
+            // Twelve named registers, not an array: an array is kept on the stack, and the
+            // stores, not the FMAs, would then set the pace.
+            __m256 c0 = _mm256_set1_ps(1.000f), c1 = _mm256_set1_ps(1.001f),
+                   c2 = _mm256_set1_ps(1.002f), c3 = _mm256_set1_ps(1.003f),
+                   c4 = _mm256_set1_ps(1.004f), c5 = _mm256_set1_ps(1.005f),
+                   c6 = _mm256_set1_ps(1.006f), c7 = _mm256_set1_ps(1.007f),
+                   c8 = _mm256_set1_ps(1.008f), c9 = _mm256_set1_ps(1.009f),
+                   c10 = _mm256_set1_ps(1.010f), c11 = _mm256_set1_ps(1.011f);
+            const __m256 a = _mm256_set1_ps(0.999999f), b = _mm256_set1_ps(1e-7f);
+            for (long i = 0; i < kIterations; ++i) {
+                c0 = _mm256_fmadd_ps(c0, a, b);
+                c1 = _mm256_fmadd_ps(c1, a, b);
+                c2 = _mm256_fmadd_ps(c2, a, b);
+                c3 = _mm256_fmadd_ps(c3, a, b);
+                c4 = _mm256_fmadd_ps(c4, a, b);
+                c5 = _mm256_fmadd_ps(c5, a, b);
+                c6 = _mm256_fmadd_ps(c6, a, b);
+                c7 = _mm256_fmadd_ps(c7, a, b);
+                c8 = _mm256_fmadd_ps(c8, a, b);
+                c9 = _mm256_fmadd_ps(c9, a, b);
+                c10 = _mm256_fmadd_ps(c10, a, b);
+                c11 = _mm256_fmadd_ps(c11, a, b);
+                // Opaque to the optimiser, so that it keeps every chain and every iteration.
+                asm volatile(""
+                             : "+x"(c0), "+x"(c1), "+x"(c2), "+x"(c3), "+x"(c4), "+x"(c5), "+x"(c6),
+                               "+x"(c7), "+x"(c8), "+x"(c9), "+x"(c10), "+x"(c11));
+            }
+            const __m256 sum = _mm256_add_ps(
+                _mm256_add_ps(_mm256_add_ps(_mm256_add_ps(c0, c1), _mm256_add_ps(c2, c3)),
+                              _mm256_add_ps(_mm256_add_ps(c4, c5), _mm256_add_ps(c6, c7))),
+                _mm256_add_ps(_mm256_add_ps(c8, c9), _mm256_add_ps(c10, c11)));
+            out += _mm256_cvtss_f32(sum);
+        },
+        repeats);
+    if (!(out > -1e30f)) return 0.0; // out is read, so the sum is computed
+    return double(kIterations) * double(kChains) * 8.0 * 2.0 / seconds * 1e-9;
+#else
+    (void)repeats;
+    return 0.0;
+#endif
+}
 
 // Slope of log(y) against log(x), least squares.
 double logLogSlope(const std::vector<double>& x, const std::vector<double>& y) {
@@ -142,6 +198,9 @@ bench::Registration hrbfEvalReg("hrbf_eval", [](const bench::Options& opt, nlohm
     out["flops_per_centre_value_and_gradient"] = kFlopsPerCentreValueAndGradient;
     out["flops_per_centre_single_precision_kernel"] = kFlopsPerCentreSingle;
     out["assumed_single_precision_peak_gflops_per_core"] = peakSingleGflopsPerCore();
+    const double measuredSinglePeak = measuredSinglePeakGflopsPerCore(opt.quick ? 1 : 3);
+    out["measured_single_precision_peak_gflops_per_core"] = measuredSinglePeak;
+    out["measured_peak"] = "12 independent chains of _mm256_fmadd_ps on one thread, this run";
     out["threads_parallel_run"] = threadCount();
     nlohmann::json rows = nlohmann::json::array();
     for (size_t n : sizes) {
@@ -198,23 +257,26 @@ bench::Registration hrbfEvalReg("hrbf_eval", [](const bench::Options& opt, nlohm
         const double nsDouble = sDouble / visits * 1e9, nsReference = sReference / visits * 1e9;
         const double singlePeak = peakSingleGflopsPerCore();
         const double nsParallelPerCore = sParallel * threadCount() / visits * 1e9;
-        rows.push_back({{"centres", h.size()},
-                        {"evaluations", m},
-                        {"single_precision_kernel", h.singlePrecision()},
-                        {"double_kernel_value_and_gradient_ns_per_centre", nsDouble},
-                        {"double_kernel_fraction_of_double_peak",
-                         peak > 0 ? kFlopsPerCentreValueAndGradient / nsDouble / peak : 0.0},
-                        {"scalar_reference_value_and_gradient_ns_per_centre", nsReference},
-                        {"single_thread_value_and_gradient_fraction_of_single_peak",
-                         singlePeak > 0 ? kFlopsPerCentreSingle / nsBoth / singlePeak : 0.0},
-                        {"single_thread_value_ns_per_centre", nsValue},
-                        {"single_thread_value_and_gradient_ns_per_centre", nsBoth},
-                        {"parallel_value_and_gradient_ns_per_centre_per_core", nsParallelPerCore},
-                        {"single_thread_value_fraction_of_peak",
-                         peak > 0 ? kFlopsPerCentreValue / nsValue / peak : 0.0},
-                        {"single_thread_value_and_gradient_fraction_of_peak",
-                         peak > 0 ? kFlopsPerCentreValueAndGradient / nsBoth / peak : 0.0},
-                        {"checksum", sink + vals[m / 2]}});
+        rows.push_back(
+            {{"centres", h.size()},
+             {"evaluations", m},
+             {"single_precision_kernel", h.singlePrecision()},
+             {"double_kernel_value_and_gradient_ns_per_centre", nsDouble},
+             {"double_kernel_fraction_of_double_peak",
+              peak > 0 ? kFlopsPerCentreValueAndGradient / nsDouble / peak : 0.0},
+             {"scalar_reference_value_and_gradient_ns_per_centre", nsReference},
+             {"single_thread_value_and_gradient_fraction_of_single_peak",
+              singlePeak > 0 ? kFlopsPerCentreSingle / nsBoth / singlePeak : 0.0},
+             {"single_thread_value_and_gradient_fraction_of_measured_single_peak",
+              measuredSinglePeak > 0 ? kFlopsPerCentreSingle / nsBoth / measuredSinglePeak : 0.0},
+             {"single_thread_value_ns_per_centre", nsValue},
+             {"single_thread_value_and_gradient_ns_per_centre", nsBoth},
+             {"parallel_value_and_gradient_ns_per_centre_per_core", nsParallelPerCore},
+             {"single_thread_value_fraction_of_peak",
+              peak > 0 ? kFlopsPerCentreValue / nsValue / peak : 0.0},
+             {"single_thread_value_and_gradient_fraction_of_peak",
+              peak > 0 ? kFlopsPerCentreValueAndGradient / nsBoth / peak : 0.0},
+             {"checksum", sink + vals[m / 2]}});
     }
     out["by_centres"] = rows;
 });
