@@ -79,6 +79,9 @@ void OrganField::buildBvh() {
         return index;
     };
     build(build, 0, uint32_t(primitives_.size()));
+    bvhReach_.resize(primitives_.size());
+    for (size_t k = 0; k < bvhOrder_.size(); ++k)
+        bvhReach_[k] = primitives_[bvhOrder_[k]]->bounds();
 }
 
 void OrganField::buildIndex() {
@@ -177,29 +180,46 @@ OrganField::Nearest OrganField::nearestByBvh(const Vec3& p, double belowMm) cons
     // every primitive that shapes it was visited, and otherwise the result stays above it.
     const double slack = blendRadiusMm_;
     const double cap = belowMm + 2.0 * slack;
-    auto prunable = [&](const Aabb& surface) {
-        const double d = surface.distance(p);
-        return d > 0 && d >= std::min(n.best + slack, cap);
+    // Squared distances, compared with the squared bound where the bound is positive (a
+    // non-positive bound prunes every box that p is outside of).
+    auto prunable = [&](double squaredSurfaceDistance) {
+        if (squaredSurfaceDistance <= 0) return false;
+        const double bound = std::min(n.best + slack, cap);
+        return bound <= 0 || squaredSurfaceDistance >= bound * bound;
     };
-    uint32_t stack[64];
+    // Nodes to visit with their surface boxes' distances, computed once when pushed: the test
+    // is repeated at the pop, when the best may have dropped.
+    struct Pending {
+        uint32_t index;
+        double squaredSurfaceDistance;
+    };
+    Pending stack[64];
     int top = 0;
-    stack[top++] = 0;
+    if (bvh_[0].reach.contains(p)) stack[top++] = {0, bvh_[0].surface.squaredDistance(p)};
     while (top > 0) {
-        const uint32_t index = stack[--top];
-        const BvhNode& node = bvh_[index];
-        if (!node.reach.contains(p) || prunable(node.surface)) continue;
+        const Pending pending = stack[--top];
+        if (prunable(pending.squaredSurfaceDistance)) continue;
+        const BvhNode& node = bvh_[pending.index];
         if (node.count > 0) {
-            for (uint32_t k = node.first; k < node.first + node.count; ++k) {
-                const uint32_t i = bvhOrder_[k];
-                if (primitives_[i]->bounds().contains(p)) consider(p, i, n, bestGroup);
-            }
+            for (uint32_t k = node.first; k < node.first + node.count; ++k)
+                if (bvhReach_[k].contains(p)) consider(p, bvhOrder_[k], n, bestGroup);
             continue;
         }
         // Nearer child first (pushed last), so that the best drops early and prunes more.
-        const uint32_t left = index + 1, right = node.right;
-        const bool leftFirst = bvh_[left].surface.distance(p) <= bvh_[right].surface.distance(p);
-        stack[top++] = leftFirst ? right : left;
-        stack[top++] = leftFirst ? left : right;
+        Pending left{pending.index + 1, 0.0}, right{node.right, 0.0};
+        const bool hasLeft = bvh_[left.index].reach.contains(p),
+                   hasRight = bvh_[right.index].reach.contains(p);
+        if (hasLeft) left.squaredSurfaceDistance = bvh_[left.index].surface.squaredDistance(p);
+        if (hasRight) right.squaredSurfaceDistance = bvh_[right.index].surface.squaredDistance(p);
+        if (hasLeft && hasRight) {
+            const bool leftFirst = left.squaredSurfaceDistance <= right.squaredSurfaceDistance;
+            stack[top++] = leftFirst ? right : left;
+            stack[top++] = leftFirst ? left : right;
+        } else if (hasLeft) {
+            stack[top++] = left;
+        } else if (hasRight) {
+            stack[top++] = right;
+        }
     }
     return n;
 }

@@ -166,6 +166,7 @@ class OrganField {
     Nearest nearestByBvh(const Vec3& p, double belowMm) const;
     std::vector<BvhNode> bvh_;
     std::vector<uint32_t> bvhOrder_;
+    std::vector<Aabb> bvhReach_; // bounds() of the primitives in bvhOrder_'s order, for the leaves
     Vec3 indexLo_ = Vec3::Zero();
     double cellMm_ = 1.0;
     int dims_[3] = {0, 0, 0};
