@@ -309,14 +309,16 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
               << " of them inside it) by more than half a voxel\n";
     // Most points: the blend of neighbouring regions and the light smoothing move the surface
     // off a few (docs/skin.md, known limits), and where two blend groups overlap the union keeps
-    // the outer surface. Measured on the skin within half a voxel: 94.5 % built-in, 95.4 %
-    // MyoHand (2026-12-18: every region's fit smoothing capped at 10 mm^3 but the wrist's, the
-    // digits joined by a smooth union, a digit's regions fitting each other's points as far as
-    // their weights reach). History: 87 % and 90 % with only the wrist's capped, 71 % and 55 %
-    // with none, 77 % and 83 % before the neighbours' points were interpolated.
+    // the outer surface. Measured on the skin within half a voxel: 95.4 % built-in, 95.6 %
+    // MyoHand (2026-12-20: the regions beside the first web space pass through the thumb's
+    // points; 94.7 % and 95.4 % before). History: 94.5 % and 95.4 % with every region's fit
+    // smoothing capped at 10 mm^3 but the wrist's, the digits joined by a smooth union, a digit's
+    // regions fitting each other's points as far as their weights reach; 87 % and 90 % with only
+    // the wrist's capped, 71 % and 55 % with none, 77 % and 83 % before the neighbours' points
+    // were interpolated.
     EXPECT_LE(double(offThickness), 0.05 * double(checked))
         << what << ": " << offThickness << " of " << checked << ", worst " << worstThickness;
-    EXPECT_LE(double(offSkin), 0.1 * double(checked))
+    EXPECT_LE(double(offSkin), 0.06 * double(checked))
         << what << ": " << offSkin << " of " << checked << ", worst " << worstSkin;
 }
 

@@ -150,7 +150,17 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
         const double radius = skinWeightRadiusMm(region.kind);
         for (uint32_t i = 0; i < layout.points.size(); ++i) {
             const SkinControlPoint& cp = layout.points[i];
-            if (cp.region == r || !skinRegionsAdjacent(rig, region, layout.regions[cp.region]))
+            if (cp.region == r) continue;
+            // Across the first web space the thumb's group meets regions it is not adjacent to
+            // (the index's proximal phalanx, the palm): they pass through the thumb's points as
+            // far as their weight reaches, or the union buries those points under their surface
+            // (built-in hand 69 -> 60 of 1,305 points off the skin, MyoHand 79 -> 76 of 1,733).
+            // Not the other way: the thumb's regions through the others' points moved 6 more
+            // onto the skin but deepened the built-in hand's webs (mean groove 2.15 -> 2.49 mm);
+            // between the palm and the fingers, or two fingers, it made handles (docs/skin.md).
+            const bool thumbPointElsewhere = groupOf[cp.region] == 1 && groupOf[r] != 1;
+            if (!thumbPointElsewhere &&
+                !skinRegionsAdjacent(rig, region, layout.regions[cp.region]))
                 continue;
             const bool bothInPalm = groupOf[r] == 0 && groupOf[cp.region] == 0;
             const double inward = bothInPalm ? 1.0 : skinMaxInwardReach();
