@@ -10,6 +10,7 @@
 #include "pipeline/OrganFields.h"
 #include "pipeline/Prepare.h"
 #include "polygonize/MarchingTetrahedra.h"
+#include "render/DemoScene.h"
 #include "skin/SkinField.h"
 #include "skin/SkinPoints.h"
 #include "skin/SkinRegions.h"
@@ -172,6 +173,7 @@ TEST(SkinRegions, OnePerPhalanxAndMetacarpalPlusEminencesAndWrist) {
 TEST(SkinRegionField, WeightIsTheSumOfThePointsSupports) {
     std::mt19937 rng(11);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
+    size_t faded = 0;
     for (size_t count : {1u, 4u, 37u}) {
         std::vector<Vec3> points, normals;
         for (size_t k = 0; k < count; ++k) {
@@ -181,7 +183,13 @@ TEST(SkinRegionField, WeightIsTheSumOfThePointsSupports) {
         const double radius = 6.0;
         Rigid worldFromRegion = Rigid::Identity();
         worldFromRegion.translate(Vec3(3, -2, 1));
-        const SkinRegionField field(nullptr, points, normals, worldFromRegion, radius, 0, 0);
+        // Half the points with a through depth (fading over the 2 mm before it), half without.
+        std::vector<double> through;
+        for (size_t k = 0; k < count; ++k)
+            through.push_back(k % 2 ? radius + 4.0 + 6.0 * (1.0 + u(rng))
+                                    : std::numeric_limits<double>::infinity());
+        const SkinRegionField field(nullptr, points, normals, worldFromRegion, radius, 0, 0,
+                                    through);
         size_t positive = 0;
         for (int i = 0; i < 3000; ++i) {
             const Vec3 pWorld = Vec3(u(rng), u(rng), u(rng)) * 25.0;
@@ -192,7 +200,10 @@ TEST(SkinRegionField, WeightIsTheSumOfThePointsSupports) {
                 const Vec3 d = q - points[k];
                 const double r = skinSupportRadiusMm(d, normals[k], radius, inward);
                 const double x = 1.0 - d.squaredNorm() / (r * r);
-                if (x > 0) expected += x * x * x;
+                const double depth = -d.dot(normals[k]);
+                const double t = std::clamp((through[k] - depth) / 2.0, 0.0, 1.0);
+                faded += x > 0 && t < 1;
+                if (x > 0) expected += x * x * x * t * t * (3.0 - 2.0 * t);
             }
             const double w = field.weight(pWorld, inward);
             ASSERT_NEAR(w, expected, 1e-12 * (1.0 + expected)) << count << " points, " << i;
@@ -200,6 +211,26 @@ TEST(SkinRegionField, WeightIsTheSumOfThePointsSupports) {
         }
         EXPECT_GT(positive, 100u); // the supports were hit, not only missed
     }
+    EXPECT_GT(faded, 10u); // and some points beyond their through depth
+}
+
+// A control point's support stops past the far side of the organs below it: through a ball of
+// radius 6 mm, 3 mm below the point, the far side is 15 mm down, so the support may reach 20 mm.
+TEST(SkinRegionField, ThroughDepthIsPastTheFarSideOfTheOrgansBelow) {
+    const Vec3 centre(1, 2, 3);
+    const double radius = 6.0, above = 3.0;
+    const auto internal = std::make_shared<const InternalField>(std::vector<OrganField>{
+        OrganField("bone", {std::make_shared<const SpherePrimitive>(centre, radius, 30.0)})});
+    const Vec3 normal = Vec3(1, -2, 2).normalized();
+    const Vec3 point = centre + (radius + above) * normal;
+    const double through = skinThroughDepthMm(*internal, point, normal, 4.0, 40.0);
+    EXPECT_NEAR(through, above + 2.0 * radius + 5.0, 0.3); // 0.25 mm steps at the exit
+    // Not past maxDepth: the line ends inside the ball, or meets nothing; at least minDepth.
+    EXPECT_TRUE(std::isinf(skinThroughDepthMm(*internal, point, normal, 4.0, 10.0)));
+    const Vec3 sideways = normal.unitOrthogonal();
+    EXPECT_TRUE(
+        std::isinf(skinThroughDepthMm(*internal, point + 20.0 * sideways, normal, 4.0, 40.0)));
+    EXPECT_NEAR(skinThroughDepthMm(*internal, point, normal, 30.0, 40.0), 30.0, 1e-12);
 }
 
 TEST(SkinLayout, RigFileRoundTripAndErrors) {
@@ -309,9 +340,10 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
               << " of them inside it) by more than half a voxel\n";
     // Most points: the blend of neighbouring regions and the light smoothing move the surface
     // off a few (docs/skin.md, known limits), and where two blend groups overlap the union keeps
-    // the outer surface. Measured on the skin within half a voxel: 95.4 % built-in, 95.6 %
-    // MyoHand (2026-12-20: the regions beside the first web space pass through the thumb's
-    // points; 94.7 % and 95.4 % before). History: 94.5 % and 95.4 % with every region's fit
+    // the outer surface. Measured on the skin within half a voxel: 96.2 % built-in, 95.8 %
+    // MyoHand (2026-12-20: each point's support stops 5 mm past the organs' far side below it;
+    // 95.4 % and 95.6 % with the regions beside the first web space passing through the thumb's
+    // points alone, 94.7 % and 95.4 % before). History: 94.5 % and 95.4 % with every region's fit
     // smoothing capped at 10 mm^3 but the wrist's, the digits joined by a smooth union, a digit's
     // regions fitting each other's points as far as their weights reach; 87 % and 90 % with only
     // the wrist's capped, 71 % and 55 % with none, 77 % and 83 % before the neighbours' points

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 namespace handvdb {
 
@@ -20,6 +21,18 @@ namespace {
 
 // A control point's weight reaches this many times its radius into the hand (SkinRegionField).
 constexpr double kInwardReach = 3.0;
+// A point's support reaches at most this far (mm) past the internal structure's far side below
+// it (skinThroughDepthMm), fading over the last kThroughFadeMm: a palm region's palmar points
+// reached through the hand (3 R = 42 mm) and lifted the skin on the back of it, by up to 3 mm,
+// in patches that the inward gate cut into wedge-shaped dents with terraced walls (MyoHand, over
+// the index metacarpal). With 5 mm the skin misses 50 of the built-in hand's 1,305 points instead
+// of 60, and 72 of MyoHand's 1,733 instead of 76; with 1 or 3 mm fewer still (44 / 48 and 69 / 71),
+// but the webs between the fingers deepen (built-in mean groove 2.15 -> 2.63 / 2.31 mm) and at 3
+// MyoHand's spread pose gets a handle (docs/skin.md).
+constexpr double kThroughMarginMm = 5.0;
+constexpr double kThroughFadeMm = 2.0;
+// Doubles per block of four own points in SkinRegionField::ownPacked_.
+constexpr size_t kPackedPerBlock = 28;
 // ... but only near the internal structure (mm): a concave part of the surface (the thumb's web)
 // has outside behind its tangent planes. Full reach where I < kInwardGateMm, none beyond
 // kInwardGateMm + 2, smoothly between.
@@ -74,23 +87,28 @@ Vec3 quantised(const Vec3& v, double step) {
 SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
                                  std::vector<Vec3> ownPointsRegion,
                                  std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
-                                 double weightRadiusMm, int chain, int group)
+                                 double weightRadiusMm, int chain, int group,
+                                 std::vector<double> ownThroughMm)
     : hrbf_(std::move(hrbf)), own_(std::move(ownPointsRegion)),
-      ownNormals_(std::move(ownNormalsRegion)), regionFromWorld_(worldFromRegion.inverse()),
-      radiusMm_(weightRadiusMm), chain_(chain), group_(group) {
+      ownNormals_(std::move(ownNormalsRegion)), ownThrough_(std::move(ownThroughMm)),
+      regionFromWorld_(worldFromRegion.inverse()), radiusMm_(weightRadiusMm), chain_(chain),
+      group_(group) {
+    if (ownThrough_.size() != own_.size())
+        ownThrough_.assign(own_.size(), std::numeric_limits<double>::infinity());
     for (const Vec3& p : own_)
         ownBox_.expand(p);
     worldBounds_ = ownBox_.dilated(kInwardReach * radiusMm_).transformed(worldFromRegion);
     const size_t blocks = (own_.size() + 3) / 4;
-    ownPacked_.assign(blocks * 24, 0.0);
+    ownPacked_.assign(blocks * kPackedPerBlock, 0.0);
     for (size_t k = 0; k < blocks * 4; ++k) {
-        double* block = &ownPacked_[(k / 4) * 24 + k % 4];
+        double* block = &ownPacked_[(k / 4) * kPackedPerBlock + k % 4];
         const Vec3 p = k < own_.size() ? own_[k] : Vec3::Constant(1e30);
         const Vec3 n = k < own_.size() ? ownNormals_[k] : Vec3::Zero();
         for (int a = 0; a < 3; ++a) {
             block[4 * a] = p[a];
             block[4 * (3 + a)] = n[a];
         }
+        block[24] = k < own_.size() ? std::min(ownThrough_[k], 1e30) : 1e30;
     }
 }
 
@@ -99,7 +117,7 @@ uint64_t SkinRegionField::fingerprint() const {
     f.add(hrbf_.get()).add(regionFromWorld_).add(radiusMm_).add(ownBox_).add(worldBounds_);
     f.add(uint64_t(chain_)).add(uint64_t(group_)).add(uint64_t(own_.size()));
     for (size_t k = 0; k < own_.size(); ++k)
-        f.add(own_[k]).add(ownNormals_[k]);
+        f.add(own_[k]).add(ownNormals_[k]).add(ownThrough_[k]);
     return f.value();
 }
 
@@ -110,6 +128,22 @@ double skinSupportRadiusMm(const Vec3& d, const Vec3& normal, double radiusMm, d
 
 double skinMaxInwardReach() {
     return kInwardReach;
+}
+
+double skinThroughDepthMm(const InternalField& internal, const Vec3& pointWorld,
+                          const Vec3& normalWorld, double minDepthMm, double maxDepthMm) {
+    // March inward, by the internal function's magnitude (a distance near the organs), at least
+    // 0.25 mm and at most 2 mm a step, and keep the depth of the last exit from an organ.
+    double depth = 0, lastExit = -1;
+    bool inside = false;
+    while (depth < maxDepthMm) {
+        const double v = internal.value(pointWorld - depth * normalWorld);
+        if (inside && v > 0) lastExit = depth;
+        inside = v <= 0;
+        depth += std::clamp(0.8 * std::abs(v), 0.25, 2.0);
+    }
+    if (inside || lastExit < 0) return std::numeric_limits<double>::infinity();
+    return std::max(lastExit + kThroughMarginMm, minDepthMm);
 }
 
 double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
@@ -128,8 +162,9 @@ double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
                   three = _mm256_set1_pd(3.0);
     const __m256d negInvR = _mm256_set1_pd(-1.0 / radiusMm_), R = _mm256_set1_pd(radiusMm_),
                   inwardMinusOne = _mm256_set1_pd(inward - 1.0), maxR2 = _mm256_set1_pd(maxRadius2);
+    const __m256d invFade = _mm256_set1_pd(1.0 / kThroughFadeMm);
     __m256d sum = zero;
-    for (size_t b = 0; b < ownPacked_.size(); b += 24) {
+    for (size_t b = 0; b < ownPacked_.size(); b += kPackedPerBlock) {
         const double* block = &ownPacked_[b];
         const __m256d dx = _mm256_sub_pd(qx, _mm256_loadu_pd(block));
         const __m256d dy = _mm256_sub_pd(qy, _mm256_loadu_pd(block + 4));
@@ -147,7 +182,14 @@ double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
         const __m256d radius = _mm256_mul_pd(R, _mm256_fmadd_pd(inwardMinusOne, smooth, one));
         const __m256d x = _mm256_sub_pd(one, _mm256_div_pd(d2, _mm256_mul_pd(radius, radius)));
         const __m256d counts = _mm256_and_pd(near, _mm256_cmp_pd(x, zero, _CMP_GT_OQ));
-        sum = _mm256_add_pd(sum, _mm256_and_pd(counts, _mm256_mul_pd(_mm256_mul_pd(x, x), x)));
+        // Fade before the through depth: t = clamp((through - depth) / fade, 0, 1), smoothed.
+        const __m256d t = _mm256_min_pd(
+            _mm256_max_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_loadu_pd(block + 24), dn), invFade),
+                          zero),
+            one);
+        const __m256d fade = _mm256_mul_pd(_mm256_mul_pd(t, t), _mm256_fnmadd_pd(two, t, three));
+        sum = _mm256_add_pd(
+            sum, _mm256_and_pd(counts, _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(x, x), x), fade)));
     }
     alignas(32) double lanes[4];
     _mm256_store_pd(lanes, sum);
@@ -160,7 +202,9 @@ double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
         if (d2 >= maxRadius2) continue;
         const double radius = skinSupportRadiusMm(d, ownNormals_[k], radiusMm_, inward);
         const double x = 1.0 - d2 / (radius * radius);
-        if (x > 0) w += x * x * x;
+        const double t =
+            std::clamp((ownThrough_[k] + d.dot(ownNormals_[k])) / kThroughFadeMm, 0.0, 1.0);
+        if (x > 0) w += x * x * x * t * t * (3.0 - 2.0 * t);
     }
     return w;
 #endif
@@ -359,6 +403,18 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
     });
     const auto t2 = Clock::now();
 
+    // Each own point's through depth: its support stops past the internal structure's far side.
+    std::vector<std::vector<double>> through(nRegions);
+    tbb::parallel_for(size_t(0), nRegions, [&](size_t r) {
+        if (!fits[r].hrbf) return;
+        const SkinRegion& region = skin.regions[r];
+        const Rigid& worldFromRegion = worldFromBone[size_t(region.bone)];
+        const double radius = skinWeightRadiusMm(region.kind);
+        for (size_t k = 0; k < fits[r].ownCount; ++k)
+            through[r].push_back(skinThroughDepthMm(*internal, worldFromRegion * fits[r].points[k],
+                                                    worldFromRegion.linear() * fits[r].normals[k],
+                                                    radius, kInwardReach * radius));
+    });
     std::vector<SkinRegionField> regions;
     std::vector<Vec3> seeds;
     for (size_t r = 0; r < nRegions; ++r) {
@@ -371,7 +427,7 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
             fits[r].hrbf, std::vector<Vec3>(fits[r].points.begin(), fits[r].points.begin() + own),
             std::vector<Vec3>(fits[r].normals.begin(), fits[r].normals.begin() + own),
             worldFromBone[size_t(region.bone)], skinWeightRadiusMm(region.kind), region.chain,
-            skinBlendGroup(rig, region));
+            skinBlendGroup(rig, region), std::move(through[r]));
         if (cache && solved[r]) cache->store(r, fits[r]);
     }
     for (const PlacedSkinPoint& p : placed)

@@ -33,11 +33,23 @@ double skinMaxInwardReach();
 /// them under the union; a neighbour of its own digit only within R. value(p) = f(q)/|grad f(q)|
 /// with q = regionFromWorld p; for finger and thumb regions at least the digit's contact value (see
 /// digitContactValue), so that their skin stops at the mid-surface to the other digits.
+/// @brief How deep (mm, along -normalWorld from pointWorld, a control point on the skin; world
+/// frame) the point's weight may reach: 5 mm past the last exit from the internal structure
+/// within maxDepthMm, at least minDepthMm; infinity when the line ends inside an organ or meets
+/// none.
+double skinThroughDepthMm(const InternalField& internal, const Vec3& pointWorld,
+                          const Vec3& normalWorld, double minDepthMm, double maxDepthMm);
+
 class SkinRegionField {
   public:
+    /// ownThroughMm (optional, one per own point): how deep below the point (along -normal)
+    /// its support may reach, the far side of the internal structure (skinThroughDepthMm); the
+    /// weight fades over the last 2 mm before it, so that a point does not weigh the skin on the
+    /// hand's other side. Empty: no limit.
     SkinRegionField(std::shared_ptr<const Hrbf> hrbf, std::vector<Vec3> ownPointsRegion,
                     std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
-                    double weightRadiusMm, int chain, int group);
+                    double weightRadiusMm, int chain, int group,
+                    std::vector<double> ownThroughMm = {});
     /// World bounds of the weight's support.
     const Aabb& bounds() const { return worldBounds_; }
     /// Weight at p (world mm); `inward` (1..3) scales how far the support reaches into the hand.
@@ -56,9 +68,10 @@ class SkinRegionField {
   private:
     std::shared_ptr<const Hrbf> hrbf_;
     std::vector<Vec3> own_, ownNormals_; // region frame
+    std::vector<double> ownThrough_;     // mm, one per own point
     Aabb ownBox_;                        // of own_, region frame
-    // own_ and ownNormals_ as x[4] y[4] z[4] nx[4] ny[4] nz[4] blocks for the AVX2 weight loop;
-    // padding points lie far away (no weight).
+    // own_, ownNormals_ and ownThrough_ as x[4] y[4] z[4] nx[4] ny[4] nz[4] through[4] blocks for
+    // the AVX2 weight loop; padding points lie far away (no weight).
     std::vector<double> ownPacked_;
     Rigid regionFromWorld_;
     double radiusMm_;
