@@ -3,8 +3,6 @@
 /// @brief Basic geometric types. All lengths are millimetres; world space is the skeleton
 /// input's frame (for MyoHand and the built-in hand: fingers -Y, palm facing -Z, thumb side +X).
 
-#include <cmath>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -57,8 +55,7 @@ struct Aabb {
     }
     Vec3 center() const { return 0.5 * (lo + hi); }
     Vec3 extent() const { return hi - lo; }
-    /// Euclidean distance from p to the box (0 inside).
-    double distance(const Vec3& p) const { return std::sqrt(squaredDistance(p)); }
+    /// Squared Euclidean distance from p to the box (0 inside).
     double squaredDistance(const Vec3& p) const {
         return (lo - p).cwiseMax(p - hi).cwiseMax(0.0).squaredNorm();
     }

@@ -93,8 +93,11 @@ SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
       ownNormals_(std::move(ownNormalsRegion)), ownThrough_(std::move(ownThroughMm)),
       regionFromWorld_(worldFromRegion.inverse()), radiusMm_(weightRadiusMm), chain_(chain),
       group_(group) {
-    if (ownThrough_.size() != own_.size())
+    if (ownThrough_.empty())
         ownThrough_.assign(own_.size(), std::numeric_limits<double>::infinity());
+    if (ownThrough_.size() != own_.size())
+        throw Error("SkinRegionField: " + std::to_string(own_.size()) + " points but " +
+                    std::to_string(ownThrough_.size()) + " through depths");
     for (const Vec3& p : own_)
         ownBox_.expand(p);
     worldBounds_ = ownBox_.dilated(kInwardReach * radiusMm_).transformed(worldFromRegion);

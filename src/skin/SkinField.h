@@ -45,7 +45,7 @@ class SkinRegionField {
     /// ownThroughMm (optional, one per own point): how deep below the point (along -normal)
     /// its support may reach, the far side of the internal structure (skinThroughDepthMm); the
     /// weight fades over the last 2 mm before it, so that a point does not weigh the skin on the
-    /// hand's other side. Empty: no limit.
+    /// hand's other side. Empty: no limit; otherwise one per own point (an Error if not).
     SkinRegionField(std::shared_ptr<const Hrbf> hrbf, std::vector<Vec3> ownPointsRegion,
                     std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
                     double weightRadiusMm, int chain, int group,
