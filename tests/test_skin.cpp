@@ -338,10 +338,11 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
     std::cout << what << ": of " << checked << " control points, " << offThickness
               << " off their thickness and " << offSkin << " off the skin (" << buried
               << " of them inside it) by more than half a voxel\n";
-    // Most points: the blend of neighbouring regions and the light smoothing move the surface
-    // off a few (docs/skin.md, known limits), and where two blend groups overlap the union keeps
-    // the outer surface. Measured on the skin within half a voxel: 96.2 % built-in, 95.8 %
-    // MyoHand (2026-12-20: each point's support stops 5 mm past the organs' far side below it;
+    // Most points: each blend group is moved onto its points (SkinPassThrough) by at most
+    // 0.75 mm, and not beside another digit; where two blend groups overlap the union keeps the
+    // outer surface (docs/skin.md, known limits). Measured on the skin within half a voxel:
+    // 98.2 % built-in, 99.0 % MyoHand (2026-12-21, with the correction); before it 96.2 % and
+    // 95.8 % (2026-12-20: each point's support stops 5 mm past the organs' far side below it;
     // 95.4 % and 95.6 % with the regions beside the first web space passing through the thumb's
     // points alone, 94.7 % and 95.4 % before). History: 94.5 % and 95.4 % with every region's fit
     // smoothing capped at 10 mm^3 but the wrist's, the digits joined by a smooth union, a digit's
@@ -350,7 +351,7 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
     // were interpolated.
     EXPECT_LE(double(offThickness), 0.05 * double(checked))
         << what << ": " << offThickness << " of " << checked << ", worst " << worstThickness;
-    EXPECT_LE(double(offSkin), 0.06 * double(checked))
+    EXPECT_LE(double(offSkin), 0.03 * double(checked))
         << what << ": " << offSkin << " of " << checked << ", worst " << worstSkin;
 }
 

@@ -49,6 +49,16 @@ constexpr double kMaxReachMm = 14.0;
 // 2 mm of each other. Not toward the palm: a finger's points near its knuckle lie on the palm's
 // surface, and the blend would bury them (the thickness test).
 constexpr double kDigitUnionBlendMm = 2.0;
+// Each blend group is moved onto its control points by a correction of this support radius
+// (SkinPassThrough; mm, about twice the points' spacing), by at most kPassThroughMaxMm: the
+// points the blend misses by more lie in grooves it bridges (between MyoHand's extensor tendons
+// at the knuckles), and pulling the skin down to them in full made pits, one a handle. Points
+// within kPassThroughDigitClearanceMm of the mid-surface to another digit are held where the
+// blend puts them: moved out in full, two fingers' skins met in a bar across the cleft between
+// them (a handle on MyoHand at rest). Measured in docs/skin.md.
+constexpr double kPassThroughRadiusMm = 8.0;
+constexpr double kPassThroughMaxMm = 0.75;
+constexpr double kPassThroughDigitClearanceMm = 2.0;
 // Regions with fewer exposed fit points than this are left to their neighbours this frame.
 constexpr size_t kMinFitPoints = 12;
 // The skin approximates its points rather than interpolating them (Hrbf::fit's smoothing, in
@@ -237,7 +247,7 @@ SkinPrimitive::SkinPrimitive(std::vector<SkinRegionField> regions,
     bounds_ = internal_->bounds().dilated(maxReachMm_ + marginMm);
 }
 
-double SkinPrimitive::value(const Vec3& p) const {
+SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
     // One pass over the bones gives their minimum per digit: the bone organ's value and, for the
     // finger regions, the contact values (digitContactValue), without evaluating a bone twice.
     const std::vector<OrganField>& organs = internal_->organs();
@@ -247,9 +257,12 @@ double SkinPrimitive::value(const Vec3& p) const {
         double& d = digitBone[boneDigits_[i]];
         d = std::min(d, v);
     });
-    double inner = *std::min_element(std::begin(digitBone), std::end(digitBone));
+    Blend b;
+    b.inner = *std::min_element(std::begin(digitBone), std::end(digitBone));
     for (size_t o = 1; o < organs.size(); ++o)
-        inner = std::min(inner, organs[o].valueBelow(p, inner));
+        b.inner = std::min(b.inner, organs[o].valueBelow(p, b.inner));
+    // Far from every organ: outside, whatever the regions say.
+    if (b.inner - maxReachMm_ > 0) return b;
     // digitContactValue for digit c: half the difference to the nearest other digit's bones.
     auto contact = [&](int c) {
         double other = OrganField::kFarOutside;
@@ -258,15 +271,12 @@ double SkinPrimitive::value(const Vec3& p) const {
         return other >= OrganField::kFarOutside ? -OrganField::kFarOutside
                                                 : 0.5 * (digitBone[c] - other);
     };
-
-    // Far from every organ: outside, whatever the regions say.
-    if (inner - maxReachMm_ > 0) return inner - maxReachMm_;
-    const double fallback = inner - minThicknessMm_;
-    const double gate = std::clamp((kInwardGateMm + 2.0 - inner) / 2.0, 0.0, 1.0);
+    const double fallback = b.inner - minThicknessMm_;
+    const double gate = std::clamp((kInwardGateMm + 2.0 - b.inner) / 2.0, 0.0, 1.0);
     const double inward = 1.0 + (kInwardReach - 1.0) * gate * gate * (3.0 - 2.0 * gate);
     constexpr double kFallbackWeight = 1e-3;
     // Weighted sums per blend group (digits 1-5, palm 0), regions in order.
-    double sw[6] = {0, 0, 0, 0, 0, 0}, swf[6] = {0, 0, 0, 0, 0, 0};
+    double sw[kGroups] = {0, 0, 0, 0, 0, 0}, swf[kGroups] = {0, 0, 0, 0, 0, 0};
     for (const SkinRegionField& region : regions_) {
         if (!region.bounds().contains(p)) continue;
         const double w = region.weight(p, inward);
@@ -275,20 +285,35 @@ double SkinPrimitive::value(const Vec3& p) const {
         sw[g] += w;
         swf[g] += w * region.value(p, region.chain() > 0 ? contact(region.chain()) : 0.0);
     }
-    auto groupValue = [&](int g) {
-        return (swf[g] + kFallbackWeight * fallback) / (sw[g] + kFallbackWeight);
-    };
+    for (int g = 0; g < kGroups; ++g) {
+        b.weighted[g] = sw[g] > 0;
+        b.group[g] = (swf[g] + kFallbackWeight * fallback) / (sw[g] + kFallbackWeight);
+    }
+    return b;
+}
+
+double SkinPrimitive::groupValue(const Vec3& p, int group) const {
+    const Blend b = blend(p);
+    return b.weighted[group] ? b.group[group] - passThrough_[size_t(group)].value(p)
+                             : OrganField::kFarOutside;
+}
+
+double SkinPrimitive::value(const Vec3& p) const {
+    Blend b = blend(p);
+    if (b.inner - maxReachMm_ > 0) return b.inner - maxReachMm_;
+    for (int g = 0; g < kGroups; ++g)
+        if (b.weighted[g]) b.group[g] -= passThrough_[size_t(g)].value(p);
     // The digits' groups are joined by a smooth union, the palm by a plain one.
     double digitsValue = OrganField::kFarOutside;
-    for (int g = 1; g < 6; ++g)
-        if (sw[g] > 0)
+    for (int g = 1; g < kGroups; ++g)
+        if (b.weighted[g])
             digitsValue = digitsValue >= OrganField::kFarOutside
-                              ? groupValue(g)
-                              : smoothMinimum(digitsValue, groupValue(g), kDigitUnionBlendMm);
-    double v = sw[0] > 0 ? std::min(groupValue(0), digitsValue) : digitsValue;
-    if (v >= OrganField::kFarOutside) v = fallback;
-    v = std::max(v, inner - maxReachMm_);
-    return std::min(v, inner - minThicknessMm_);
+                              ? b.group[g]
+                              : smoothMinimum(digitsValue, b.group[g], kDigitUnionBlendMm);
+    double v = b.weighted[0] ? std::min(b.group[0], digitsValue) : digitsValue;
+    if (v >= OrganField::kFarOutside) v = b.inner - minThicknessMm_;
+    v = std::max(v, b.inner - maxReachMm_);
+    return std::min(v, b.inner - minThicknessMm_);
 }
 
 bool SkinPrimitive::appendChangedBounds(const FieldPrimitive& earlierPrimitive,
@@ -323,6 +348,8 @@ bool SkinPrimitive::appendChangedBounds(const FieldPrimitive& earlierPrimitive,
     };
     unmatchedRegions(*this, nowPrints, earlierPrints);
     unmatchedRegions(*earlier, earlierPrints, nowPrints);
+    for (int g = 0; g < kGroups; ++g)
+        passThrough_[size_t(g)].appendChangedBounds(earlier->passThrough_[size_t(g)], out);
     // Outside its bounds the primitive is not read at all.
     appendBoxDifference(bounds_, earlier->bounds_, out);
     appendBoxDifference(earlier->bounds_, bounds_, out);
@@ -442,9 +469,48 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
     std::vector<int> boneDigits;
     for (const RigBone& b : rig.bones)
         boneDigits.push_back(b.digit);
-    OrganField field("skin", {std::make_shared<SkinPrimitive>(
-                                 std::move(regions), internal, std::move(boneDigits),
-                                 skin.minThicknessMm, kMaxReachMm, marginMm)});
+    auto primitive =
+        std::make_shared<SkinPrimitive>(std::move(regions), internal, std::move(boneDigits),
+                                        skin.minThicknessMm, kMaxReachMm, marginMm);
+    // Each group's blend misses some of its points (the partition of unity, the smoothing): a
+    // local correction per group moves it onto them (SkinPassThrough).
+    std::vector<int> groupOfRegion(nRegions);
+    for (size_t r = 0; r < nRegions; ++r)
+        groupOfRegion[r] = skinBlendGroup(rig, skin.regions[r]);
+    std::vector<uint32_t> kept;
+    for (uint32_t i = 0; i < placed.size(); ++i)
+        if (placed[i].kept) kept.push_back(i);
+    std::vector<double> misses(kept.size());
+    tbb::parallel_for(size_t(0), kept.size(), [&](size_t k) {
+        const uint32_t i = kept[k];
+        const int g = groupOfRegion[skin.points[i].region];
+        double miss = primitive->groupValue(placed[i].positionMm, g);
+        if (std::abs(miss) >= OrganField::kFarOutside) {
+            miss = OrganField::kFarOutside; // the group does not reach it: not a constraint
+        } else if (g > 0 && digitContactValue(*digits, g, placed[i].positionMm) >
+                                -kPassThroughDigitClearanceMm) {
+            miss = 0.0; // beside another digit: held where the blend puts it
+        } else {
+            miss = std::clamp(miss, -kPassThroughMaxMm, kPassThroughMaxMm);
+        }
+        misses[k] = miss;
+    });
+    for (int g = 0; g < SkinPrimitive::kGroups; ++g) {
+        std::vector<Vec3> positions;
+        std::vector<double> groupMisses;
+        std::vector<uint32_t> ids;
+        for (size_t k = 0; k < kept.size(); ++k) {
+            const uint32_t i = kept[k];
+            if (groupOfRegion[skin.points[i].region] != g || misses[k] >= OrganField::kFarOutside)
+                continue;
+            positions.push_back(placed[i].positionMm);
+            groupMisses.push_back(misses[k]);
+            ids.push_back(i);
+        }
+        primitive->setPassThrough(g, SkinPassThrough(std::move(positions), groupMisses,
+                                                     std::move(ids), kPassThroughRadiusMm));
+    }
+    OrganField field("skin", {primitive});
     field.setSurfacePoints(std::move(seeds));
     // One closed skin per hand: specks the blend makes beside it, and cavities where no region
     // reaches between organs inside it, are dropped from the level set; a piece wrapping an organ

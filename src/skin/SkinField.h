@@ -7,8 +7,10 @@
 
 #include "field/Field.h"
 #include "skin/InternalField.h"
+#include "skin/SkinPassThrough.h"
 #include "skin/SkinPoints.h"
 
+#include <array>
 #include <map>
 #include <memory>
 #include <vector>
@@ -23,6 +25,13 @@ double skinSupportRadiusMm(const Vec3& d, const Vec3& normal, double radiusMm, d
 /// @brief The largest `inward` of skinSupportRadiusMm: the reach at the organs' surface.
 double skinMaxInwardReach();
 
+/// @brief How deep (mm, along -normalWorld from pointWorld, a control point on the skin; world
+/// frame) the point's weight may reach: 5 mm past the last exit from the internal structure
+/// within maxDepthMm, at least minDepthMm; infinity when the line ends inside an organ or meets
+/// none.
+double skinThroughDepthMm(const InternalField& internal, const Vec3& pointWorld,
+                          const Vec3& normalWorld, double minDepthMm, double maxDepthMm);
+
 /// @brief One region's fitted HRBF, placed in the world by its bone, with the weight by which it
 /// takes part in the skin: w(p) = sum over the region's own control points c of
 /// (1 - |p - c|^2 / R_c(p)^2)^3 (zero beyond R_c), smooth, large near the region's own points and
@@ -33,13 +42,6 @@ double skinMaxInwardReach();
 /// them under the union; a neighbour of its own digit only within R. value(p) = f(q)/|grad f(q)|
 /// with q = regionFromWorld p; for finger and thumb regions at least the digit's contact value (see
 /// digitContactValue), so that their skin stops at the mid-surface to the other digits.
-/// @brief How deep (mm, along -normalWorld from pointWorld, a control point on the skin; world
-/// frame) the point's weight may reach: 5 mm past the last exit from the internal structure
-/// within maxDepthMm, at least minDepthMm; infinity when the line ends inside an organ or meets
-/// none.
-double skinThroughDepthMm(const InternalField& internal, const Vec3& pointWorld,
-                          const Vec3& normalWorld, double minDepthMm, double maxDepthMm);
-
 class SkinRegionField {
   public:
     /// ownThroughMm (optional, one per own point): how deep below the point (along -normal)
@@ -84,10 +86,11 @@ class SkinRegionField {
 /// hypothenar and the wrist) by a partition of unity, and the groups by a union, smooth between
 /// two digits (smoothMinimum, radius 2 mm: touching fingers leave no sub-voxel cleft):
 ///
-///     group_g(p) = (sum_r w_r f_r + eps F) / (sum_r w_r + eps),  F = I(p) - minThicknessMm
-///     digits(p)  = smooth minimum of group_1 .. group_5 (those whose weight reaches p)
-///     value(p)   = min( max( min(group_0, digits), I - maxReachMm ), I - minThicknessMm )
+///     group_g(p) = (sum_r w_r f_r + eps F) / (sum_r w_r + eps) - c_g(p),  F = I(p) -
+///     minThicknessMm digits(p)  = smooth minimum of group_1 .. group_5 (those whose weight reaches
+///     p) value(p)   = min( max( min(group_0, digits), I - maxReachMm ), I - minThicknessMm )
 ///
+/// c_g is the group's SkinPassThrough: it moves the group's blend onto the group's control points.
 /// I is the internal structure's function, evaluated once per point together with the bones'
 /// minimum per digit, from which the finger regions' contact values follow. Inside a group the
 /// regions blend without creases; where every weight fades, the group falls back to the internal
@@ -105,9 +108,27 @@ class SkinPrimitive : public FieldPrimitive {
     /// Where the internal organs' primitives or the regions differ from earlier's (a
     /// SkinPrimitive), and where the bounds differ.
     bool appendChangedBounds(const FieldPrimitive& earlier, std::vector<Aabb>& out) const override;
+    /// Blend groups: 0 the palm, 1-5 the digits.
+    static constexpr int kGroups = 6;
+    /// Group `group`'s blended value at p (world mm), its correction subtracted; kFarOutside
+    /// where none of its regions weighs p.
+    double groupValue(const Vec3& pWorld, int group) const;
+    /// The correction subtracted from group `group`'s blend before the union (SkinPassThrough):
+    /// made from groupValue at the group's control points, so set it after construction.
+    void setPassThrough(int group, SkinPassThrough passThrough) {
+        passThrough_.at(size_t(group)) = std::move(passThrough);
+    }
 
   private:
+    struct Blend {
+        double inner = 0;           ///< the internal structure's value
+        double group[kGroups] = {}; ///< each group's blend, uncorrected
+        bool weighted[kGroups] = {};
+    };
+    Blend blend(const Vec3& pWorld) const;
+
     std::vector<SkinRegionField> regions_;
+    std::array<SkinPassThrough, kGroups> passThrough_;
     std::shared_ptr<const InternalField> internal_;
     std::vector<int> boneDigits_;
     double minThicknessMm_, maxReachMm_;
@@ -133,7 +154,7 @@ class SkinFitCache {
 };
 
 struct SkinFrameStats {
-    size_t regions = 0;       ///< regions with a fit this frame
+    size_t regions = 0; ///< regions with a fit this frame
     /// Of those, the ones solved this frame (the rest came from the cache): indices into
     /// rig.skin.regions.
     std::vector<uint32_t> refittedRegions;

@@ -1,0 +1,50 @@
+#pragma once
+/// @file SkinPassThrough.h
+/// @brief A small local correction that makes the blended skin pass through its control points.
+/// The regions' partition of unity, the union of the blend groups and each region's smoothing
+/// move the skin off some of the points it was fitted to (by up to a few mm, most by less than
+/// 0.5 mm). The correction is a compactly supported interpolant of those misses:
+///
+///     c(p) = sum_j a_j psi(|p - x_j| / rho),   psi(t) = (1 - t)^4 (4 t + 1) for t < 1, else 0
+///
+/// (Wendland's C2 function), with the a_j solved so that c(x_i) = r_i, the blended function's
+/// value at point x_i; the skin is then blend - c, zero at every point. It is zero farther than
+/// rho from every point, so it makes no surface away from the hand.
+
+#include "core/Types.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace handvdb {
+
+class SkinPassThrough {
+  public:
+    SkinPassThrough() = default;
+    /// pointsMm: the control points (world mm), residualsMm: the function's value at each, ids:
+    /// a stable name per point (its index in the rig's skin layout) for appendChangedBounds;
+    /// radiusMm: rho. The system is solved with a small ridge (relative 1e-2), so that points
+    /// closer than the radius' hundredth do not make the coefficients oscillate: c(x_i) matches
+    /// r_i to about 1 %. Throws handvdb::Error on mismatched lengths or a radius <= 0.
+    SkinPassThrough(std::vector<Vec3> pointsMm, const std::vector<double>& residualsMm,
+                    std::vector<uint32_t> ids, double radiusMm);
+    /// c(p), mm, p in world mm.
+    double value(const Vec3& pWorld) const;
+    bool empty() const { return points_.empty(); }
+    /// Boxes (world mm) where value() differs from earlier's: around every point whose position
+    /// or coefficient differs, in either.
+    void appendChangedBounds(const SkinPassThrough& earlier, std::vector<Aabb>& out) const;
+    const std::vector<double>& coefficients() const { return coefficients_; }
+
+  private:
+    std::vector<Vec3> points_;
+    std::vector<double> coefficients_;
+    std::vector<uint32_t> ids_; // ascending
+    double radiusMm_ = 1;
+    // Points bucketed in cubes of the radius: value() reads the 27 around p.
+    Vec3 origin_ = Vec3::Zero();
+    int cells_[3] = {0, 0, 0};
+    std::vector<uint32_t> cellStart_, cellPoints_;
+};
+
+} // namespace handvdb
