@@ -288,21 +288,25 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
     for (int g = 0; g < kGroups; ++g) {
         b.weighted[g] = sw[g] > 0;
         b.group[g] = (swf[g] + kFallbackWeight * fallback) / (sw[g] + kFallbackWeight);
+        // The correction fades with the group's weight as the blend does toward the fallback,
+        // so that the group's value stays continuous where its weight ends.
+        b.correctionScale[g] = sw[g] / (sw[g] + kFallbackWeight);
     }
     return b;
 }
 
 double SkinPrimitive::groupValue(const Vec3& p, int group) const {
     const Blend b = blend(p);
-    return b.weighted[group] ? b.group[group] - passThrough_[size_t(group)].value(p)
-                             : OrganField::kFarOutside;
+    return b.weighted[group]
+               ? b.group[group] - b.correctionScale[group] * passThrough_[size_t(group)].value(p)
+               : OrganField::kFarOutside;
 }
 
 double SkinPrimitive::value(const Vec3& p) const {
     Blend b = blend(p);
     if (b.inner - maxReachMm_ > 0) return b.inner - maxReachMm_;
     for (int g = 0; g < kGroups; ++g)
-        if (b.weighted[g]) b.group[g] -= passThrough_[size_t(g)].value(p);
+        if (b.weighted[g]) b.group[g] -= b.correctionScale[g] * passThrough_[size_t(g)].value(p);
     // The digits' groups are joined by a smooth union, the palm by a plain one.
     double digitsValue = OrganField::kFarOutside;
     for (int g = 1; g < kGroups; ++g)

@@ -124,6 +124,7 @@ class SkinPrimitive : public FieldPrimitive {
         double inner = 0;           ///< the internal structure's value
         double group[kGroups] = {}; ///< each group's blend, uncorrected
         bool weighted[kGroups] = {};
+        double correctionScale[kGroups] = {}; ///< w / (w + eps): the correction's share
     };
     Blend blend(const Vec3& pWorld) const;
 
