@@ -86,11 +86,13 @@ class SkinRegionField {
 /// hypothenar and the wrist) by a partition of unity, and the groups by a union, smooth between
 /// two digits (smoothMinimum, radius 2 mm: touching fingers leave no sub-voxel cleft):
 ///
-///     group_g(p) = (sum_r w_r f_r + eps F) / (sum_r w_r + eps) - c_g(p),  F = I(p) -
-///     minThicknessMm digits(p)  = smooth minimum of group_1 .. group_5 (those whose weight reaches
-///     p) value(p)   = min( max( min(group_0, digits), I - maxReachMm ), I - minThicknessMm )
+///     group_g(p) = (W_g f_g + eps F) / (W_g + eps) - W_g / (W_g + eps) c_g(p)
+///     digits(p)  = smooth minimum of group_1 .. group_5 (those whose weight reaches p)
+///     value(p)   = min( max( min(group_0, digits), I - maxReachMm ), I - minThicknessMm )
 ///
-/// c_g is the group's SkinPassThrough: it moves the group's blend onto the group's control points.
+/// with W_g f_g = sum over the group's regions r of w_r f_r, W_g = sum of w_r, F = I(p) -
+/// minThicknessMm, and c_g the group's SkinPassThrough, which moves the group's blend onto the
+/// group's control points (faded with the weight, so that the value stays continuous).
 /// I is the internal structure's function, evaluated once per point together with the bones'
 /// minimum per digit, from which the finger regions' contact values follow. Inside a group the
 /// regions blend without creases; where every weight fades, the group falls back to the internal

@@ -66,21 +66,11 @@ SkinPassThrough::SkinPassThrough(std::vector<Vec3> pointsMm, const std::vector<d
 
     // The interpolation matrix: psi between every pair of points within the radius.
     std::vector<Eigen::Triplet<double>> entries;
-    for (size_t i = 0; i < points_.size(); ++i) {
-        const int cx = cellOf(points_[i], 0), cy = cellOf(points_[i], 1),
-                  cz = cellOf(points_[i], 2);
-        for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, cells_[2] - 1); ++z)
-            for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, cells_[1] - 1); ++y)
-                for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, cells_[0] - 1); ++x) {
-                    const size_t c = cellIndex(x, y, z);
-                    for (uint32_t k = cellStart_[c]; k < cellStart_[c + 1]; ++k) {
-                        const uint32_t j = cellPoints_[k];
-                        const double psi = wendland((points_[i] - points_[j]).norm() / radiusMm_);
-                        if (psi > 0)
-                            entries.emplace_back(int(i), int(j), i == j ? psi + kRidge : psi);
-                    }
-                }
-    }
+    for (size_t i = 0; i < points_.size(); ++i)
+        forEachPointNear(points_[i], [&](uint32_t j) {
+            const double psi = wendland((points_[i] - points_[j]).norm() / radiusMm_);
+            if (psi > 0) entries.emplace_back(int(i), int(j), i == j ? psi + kRidge : psi);
+        });
     const int n = int(points_.size());
     Eigen::SparseMatrix<double> matrix(n, n);
     matrix.setFromTriplets(entries.begin(), entries.end());
@@ -94,23 +84,12 @@ SkinPassThrough::SkinPassThrough(std::vector<Vec3> pointsMm, const std::vector<d
 
 double SkinPassThrough::value(const Vec3& p) const {
     if (points_.empty()) return 0.0;
-    int c[3];
-    for (int a = 0; a < 3; ++a) {
-        c[a] = int(std::floor((p[a] - origin_[a]) / radiusMm_));
-        if (c[a] < -1 || c[a] > cells_[a]) return 0.0; // farther than the radius from every point
-    }
     const double r2 = radiusMm_ * radiusMm_;
     double sum = 0;
-    for (int z = std::max(c[2] - 1, 0); z <= std::min(c[2] + 1, cells_[2] - 1); ++z)
-        for (int y = std::max(c[1] - 1, 0); y <= std::min(c[1] + 1, cells_[1] - 1); ++y)
-            for (int x = std::max(c[0] - 1, 0); x <= std::min(c[0] + 1, cells_[0] - 1); ++x) {
-                const size_t cell = (size_t(z) * cells_[1] + y) * cells_[0] + x;
-                for (uint32_t k = cellStart_[cell]; k < cellStart_[cell + 1]; ++k) {
-                    const uint32_t j = cellPoints_[k];
-                    const double d2 = (p - points_[j]).squaredNorm();
-                    if (d2 < r2) sum += coefficients_[j] * wendland(std::sqrt(d2) / radiusMm_);
-                }
-            }
+    forEachPointNear(p, [&](uint32_t j) {
+        const double d2 = (p - points_[j]).squaredNorm();
+        if (d2 < r2) sum += coefficients_[j] * wendland(std::sqrt(d2) / radiusMm_);
+    });
     return sum;
 }
 

@@ -13,6 +13,8 @@
 
 #include "core/Types.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -34,9 +36,25 @@ class SkinPassThrough {
     /// Boxes (world mm) where value() differs from earlier's: around every point whose position
     /// or coefficient differs, in either.
     void appendChangedBounds(const SkinPassThrough& earlier, std::vector<Aabb>& out) const;
-    const std::vector<double>& coefficients() const { return coefficients_; }
 
   private:
+    // Calls visit(j) for every point j in the 27 cells around p (a superset of those within the
+    // radius).
+    template <class Visit> void forEachPointNear(const Vec3& p, Visit visit) const {
+        int c[3];
+        for (int a = 0; a < 3; ++a) {
+            c[a] = int(std::floor((p[a] - origin_[a]) / radiusMm_));
+            if (c[a] < -1 || c[a] > cells_[a]) return; // farther than the radius from every point
+        }
+        for (int z = std::max(c[2] - 1, 0); z <= std::min(c[2] + 1, cells_[2] - 1); ++z)
+            for (int y = std::max(c[1] - 1, 0); y <= std::min(c[1] + 1, cells_[1] - 1); ++y)
+                for (int x = std::max(c[0] - 1, 0); x <= std::min(c[0] + 1, cells_[0] - 1); ++x) {
+                    const size_t cell = (size_t(z) * cells_[1] + y) * cells_[0] + x;
+                    for (uint32_t k = cellStart_[cell]; k < cellStart_[cell + 1]; ++k)
+                        visit(cellPoints_[k]);
+                }
+    }
+
     std::vector<Vec3> points_;
     std::vector<double> coefficients_;
     std::vector<uint32_t> ids_; // ascending
