@@ -296,9 +296,9 @@ TEST(DefaultAnatomy, HasTheFlexorsExtensorsAndIntrinsicMusclesOnTheRightSides) {
     std::map<std::string, const AnatomyCurve*> byName;
     for (const AnatomyCurve& c : rig.anatomy.curves)
         byName[c.name] = &c;
-    for (const char* name :
-         {"FDP2", "FDP5", "FDS3_radial", "FDS3_ulnar", "EDC4", "FPL", "EPL", "LU1", "LU4",  "DI1",
-          "DI4",  "PI1",  "PI3",         "APB",        "FPB",  "OP",  "ADP", "ADM", "FDMB", "ODM"})
+    for (const char* name : {"FDP2", "FDP5", "FDS3_radial", "FDS3_ulnar",  "EDC4", "FPL",  "EPL",
+                             "LU1",  "LU4",  "DI1",         "DI4",         "PI1",  "PI3",  "APB",
+                             "FPB",  "OP",   "ADP",         "ADP_oblique", "ADM",  "FDMB", "ODM"})
         EXPECT_TRUE(byName.count(name)) << name;
     for (int d = 2; d <= 5; ++d) {
         const AnatomyCurve& fdp = *byName.at("FDP" + std::to_string(d));

@@ -118,7 +118,8 @@ long long expectOneClosedSkin(const openvdb::FloatGrid& skin, const std::string&
 // Not one organ voxel outside the skin. (MyoHand once had 5 muscle voxels near the elbow
 // outside: the skin's copy of the internal structure, with wider primitive boxes, had that muscle
 // elsewhere. DefaultAnatomy.OrganSurfacesDoNotDependOnTheSamplingMargin guards against it.)
-void expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what) {
+// Returns the skin mesh's Euler characteristic.
+long long expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what) {
     FrameOptions options;
     options.voxelSizeMm = 1.0;
     const FrameResult frame = sampleFrame(rig, pose, options);
@@ -129,10 +130,11 @@ void expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what) {
     EXPECT_EQ(outside, 0u) << what << ": " << outside << " of " << inside;
     EXPECT_GT(inside, 1000u) << what;
     const auto skin = gridNamed(frame, "skin");
-    ASSERT_TRUE(skin) << what;
+    EXPECT_TRUE(skin) << what;
+    if (!skin) return 0;
     EXPECT_EQ(levelSetProblems(*skin, 8), "") << what;
     EXPECT_EQ(skin->getGridClass(), openvdb::GRID_LEVEL_SET);
-    expectOneClosedSkin(*skin, what);
+    return expectOneClosedSkin(*skin, what);
 }
 
 } // namespace
@@ -270,7 +272,9 @@ TEST(Skin, EnclosesEveryOrganBuiltinHand) {
     expectEnclosed(rig, animationPose(rig, "fist", -1), "fist");
     if (test::sanitizedRun()) return; // one pose is enough to exercise the code there
     expectEnclosed(rig, restPose(rig), "rest");
-    expectEnclosed(rig, animationPose(rig, "spread", -1), "spread");
+    // Spread, no digit touches another: no handle either (the built-in hand had a window in the
+    // first web space until the adductor's oblique head filled it, docs/default-anatomy.md).
+    EXPECT_EQ(expectEnclosed(rig, animationPose(rig, "spread", -1), "spread"), 2);
     for (int f : {3, 6})
         expectEnclosed(rig, animationPose(rig, "index-wave", f), "wave");
 }
@@ -282,6 +286,7 @@ TEST(Skin, EnclosesEveryOrganMyoHand) {
     expectEnclosed(rig, restPose(rig), "MyoHand rest");
     expectEnclosed(rig, animationPose(rig, "fist", -1), "MyoHand fist");
     expectEnclosed(rig, animationPose(rig, "index-wave", 3), "MyoHand wave");
+    EXPECT_EQ(expectEnclosed(rig, animationPose(rig, "spread", -1), "MyoHand spread"), 2);
 }
 
 // The skin passes (nearly) through its moved control points, and those are the requested

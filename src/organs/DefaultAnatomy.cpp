@@ -375,6 +375,13 @@ AnatomyDescription buildDefaultAnatomy(const Rig& rig) {
                                 {at.point(rays[3].mc, 0.55, at.palmar(), 2.0),
                                  at.point(rays[2].mc, 0.55, at.palmar(), 4.0),
                                  at.point(r.pp, 0.1, at.ulnar(r.pp), 1.0)}));
+        // The oblique head, from the capitate and the bases of metacarpals 2-3, runs proximal to
+        // the transverse head: with the thumb abducted (the spread pose) the web between the
+        // transverse head and the thenar muscles was empty and the skin had a window there.
+        curves.push_back(muscle("ADP_oblique", 4.5, 1.5,
+                                {at.fixedTo(capitate, at.onBone(capitate, 0.6, at.palmar(), 2.0)),
+                                 at.point(rays[2].mc, 0.2, at.palmar(), 4.0),
+                                 at.point(r.pp, 0.05, at.ulnar(r.pp) + at.palmar(), 1.0)}));
     }
 
     // --- Hypothenar eminence.
