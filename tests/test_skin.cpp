@@ -190,8 +190,7 @@ TEST(SkinRegionField, WeightIsTheSumOfThePointsSupports) {
         for (size_t k = 0; k < count; ++k)
             through.push_back(k % 2 ? radius + 4.0 + 6.0 * (1.0 + u(rng))
                                     : std::numeric_limits<double>::infinity());
-        const SkinRegionField field(nullptr, points, normals, worldFromRegion, radius, 0, 0,
-                                    through);
+        const SkinRegionField field(nullptr, points, normals, worldFromRegion, radius, 0, through);
         size_t positive = 0;
         for (int i = 0; i < 3000; ++i) {
             const Vec3 pWorld = Vec3(u(rng), u(rng), u(rng)) * 25.0;
@@ -346,8 +345,9 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
     // Most points: each blend group is moved onto its points (SkinPassThrough) by at most
     // 0.75 mm, and not beside another digit; where two blend groups overlap the union keeps the
     // outer surface (docs/skin.md, known limits). Measured on the skin within half a voxel:
-    // 98.2 % built-in, 99.0 % MyoHand (2026-12-21, with the correction); before it 96.2 % and
-    // 95.8 % (2026-12-20: each point's support stops 5 mm past the organs' far side below it;
+    // 99.2 % built-in, 98.8 % MyoHand (2026-12-21, the thumb's metacarpal regions clipped at the
+    // mid-surface to the other digits too); 98.2 % and 99.0 % with the correction; before it 96.2 %
+    // and 95.8 % (2026-12-20: each point's support stops 5 mm past the organs' far side below it;
     // 95.4 % and 95.6 % with the regions beside the first web space passing through the thumb's
     // points alone, 94.7 % and 95.4 % before). History: 94.5 % and 95.4 % with every region's fit
     // smoothing capped at 10 mm^3 but the wrist's, the digits joined by a smooth union, a digit's
@@ -356,7 +356,7 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
     // were interpolated.
     EXPECT_LE(double(offThickness), 0.05 * double(checked))
         << what << ": " << offThickness << " of " << checked << ", worst " << worstThickness;
-    EXPECT_LE(double(offSkin), 0.03 * double(checked))
+    EXPECT_LE(double(offSkin), 0.02 * double(checked))
         << what << ": " << offSkin << " of " << checked << ", worst " << worstSkin;
 }
 
@@ -403,7 +403,9 @@ TEST(Skin, OneClosedSurfaceWithoutHandlesInTheRestPoseMyoHand) {
 // of two neighbouring proximal phalanges' axes lies below the lower of the two fingers' skins, at
 // 10, 20 and 30 % of the phalanges' length (three webs, two sides: 18 grooves). Before the webs
 // the mean was 3.07 mm built-in and 4.56 mm MyoHand (deepest 8.5 and 14.9 mm: a visible pit
-// between MyoHand's middle and ring fingers); with them 2.15 and 1.91 mm (deepest 8.0 and 5.8).
+// between MyoHand's middle and ring fingers); with them 2.15 and 1.91 mm (deepest 8.0 and 5.8);
+// 2.52 and 1.85 mm since the thumb's group stops at the mid-surface to the index (2026-12-21: it
+// had filled the built-in index-middle web's palmar side, a surface of the wrong digit).
 struct WebGrooves {
     double meanMm = 0, deepestMm = -1e9;
 };

@@ -97,12 +97,10 @@ Vec3 quantised(const Vec3& v, double step) {
 SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
                                  std::vector<Vec3> ownPointsRegion,
                                  std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
-                                 double weightRadiusMm, int chain, int group,
-                                 std::vector<double> ownThroughMm)
+                                 double weightRadiusMm, int group, std::vector<double> ownThroughMm)
     : hrbf_(std::move(hrbf)), own_(std::move(ownPointsRegion)),
       ownNormals_(std::move(ownNormalsRegion)), ownThrough_(std::move(ownThroughMm)),
-      regionFromWorld_(worldFromRegion.inverse()), radiusMm_(weightRadiusMm), chain_(chain),
-      group_(group) {
+      regionFromWorld_(worldFromRegion.inverse()), radiusMm_(weightRadiusMm), group_(group) {
     if (ownThrough_.empty())
         ownThrough_.assign(own_.size(), std::numeric_limits<double>::infinity());
     if (ownThrough_.size() != own_.size())
@@ -128,7 +126,7 @@ SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
 uint64_t SkinRegionField::fingerprint() const {
     Fingerprint f;
     f.add(hrbf_.get()).add(regionFromWorld_).add(radiusMm_).add(ownBox_).add(worldBounds_);
-    f.add(uint64_t(chain_)).add(uint64_t(group_)).add(uint64_t(own_.size()));
+    f.add(uint64_t(group_)).add(uint64_t(own_.size()));
     for (size_t k = 0; k < own_.size(); ++k)
         f.add(own_[k]).add(ownNormals_[k]).add(ownThrough_[k]);
     return f.value();
@@ -228,7 +226,7 @@ double SkinRegionField::value(const Vec3& pWorld, double contactMm) const {
     const double f = hrbf_->valueAndGradient(regionFromWorld_ * pWorld, g);
     const double gn = g.norm();
     const double v = gn > 1e-3 ? f / gn : f;
-    return chain_ > 0 ? std::max(v, contactMm) : v;
+    return group_ > 0 ? std::max(v, contactMm) : v;
 }
 
 SkinPrimitive::SkinPrimitive(std::vector<SkinRegionField> regions,
@@ -249,7 +247,7 @@ SkinPrimitive::SkinPrimitive(std::vector<SkinRegionField> regions,
 
 SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
     // One pass over the bones gives their minimum per digit: the bone organ's value and, for the
-    // finger regions, the contact values (digitContactValue), without evaluating a bone twice.
+    // digits' groups, the contact values (digitContactValue), without evaluating a bone twice.
     const std::vector<OrganField>& organs = internal_->organs();
     double digitBone[6];
     std::fill(std::begin(digitBone), std::end(digitBone), OrganField::kFarOutside);
@@ -283,7 +281,7 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
         if (w <= 0) continue;
         const int g = region.group();
         sw[g] += w;
-        swf[g] += w * region.value(p, region.chain() > 0 ? contact(region.chain()) : 0.0);
+        swf[g] += w * region.value(p, g > 0 ? contact(g) : 0.0);
     }
     for (int g = 0; g < kGroups; ++g) {
         b.weighted[g] = sw[g] > 0;
@@ -460,7 +458,7 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         regions.emplace_back(
             fits[r].hrbf, std::vector<Vec3>(fits[r].points.begin(), fits[r].points.begin() + own),
             std::vector<Vec3>(fits[r].normals.begin(), fits[r].normals.begin() + own),
-            worldFromBone[size_t(region.bone)], skinWeightRadiusMm(region.kind), region.chain,
+            worldFromBone[size_t(region.bone)], skinWeightRadiusMm(region.kind),
             skinBlendGroup(rig, region), std::move(through[r]));
         if (cache && solved[r]) cache->store(r, fits[r]);
     }

@@ -40,7 +40,8 @@ double skinThroughDepthMm(const InternalField& internal, const Vec3& pointWorld,
 /// HRBF, negative there, says "inside"). The HRBF also interpolates the neighbours' points within
 /// R, and another blend group's wherever R_c reaches (SkinBinding), so that it does not bury
 /// them under the union; a neighbour of its own digit only within R. value(p) = f(q)/|grad f(q)|
-/// with q = regionFromWorld p; for finger and thumb regions at least the digit's contact value (see
+/// with q = regionFromWorld p; for a digit's regions (group 1-5: the phalanges, and the thumb's
+/// metacarpal with the thenar eminence) at least the digit's contact value (see
 /// digitContactValue), so that their skin stops at the mid-surface to the other digits.
 class SkinRegionField {
   public:
@@ -50,17 +51,14 @@ class SkinRegionField {
     /// hand's other side. Empty: no limit; otherwise one per own point (an Error if not).
     SkinRegionField(std::shared_ptr<const Hrbf> hrbf, std::vector<Vec3> ownPointsRegion,
                     std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
-                    double weightRadiusMm, int chain, int group,
-                    std::vector<double> ownThroughMm = {});
+                    double weightRadiusMm, int group, std::vector<double> ownThroughMm = {});
     /// World bounds of the weight's support.
     const Aabb& bounds() const { return worldBounds_; }
     /// Weight at p (world mm); `inward` (1..3) scales how far the support reaches into the hand.
     double weight(const Vec3& pWorld, double inward) const;
-    /// Value at p (world mm); contactMm: digitContactValue of the region's digit at p (ignored for
-    /// palm and wrist regions).
+    /// Value at p (world mm); contactMm: digitContactValue of the region's group (its digit) at p
+    /// (ignored for the palm's group, 0).
     double value(const Vec3& pWorld, double contactMm) const;
-    /// The digit (1-5) of a finger or thumb region, whose skin stops at contact; 0 for the rest.
-    int chain() const { return chain_; }
     /// The blend group (skinBlendGroup): the digit, the thumb's metacarpal included; 0 for the
     /// palm and wrist.
     int group() const { return group_; }
@@ -78,7 +76,7 @@ class SkinRegionField {
     Rigid regionFromWorld_;
     double radiusMm_;
     Aabb worldBounds_;
-    int chain_, group_;
+    int group_;
 };
 
 /// @brief The whole skin as one primitive. Regions are joined in blend groups (skinBlendGroup:
@@ -94,7 +92,7 @@ class SkinRegionField {
 /// minThicknessMm, and c_g the group's SkinPassThrough, which moves the group's blend onto the
 /// group's control points (faded with the weight, so that the value stays continuous).
 /// I is the internal structure's function, evaluated once per point together with the bones'
-/// minimum per digit, from which the finger regions' contact values follow. Inside a group the
+/// minimum per digit, from which the digit groups' contact values follow. Inside a group the
 /// regions blend without creases; where every weight fades, the group falls back to the internal
 /// structure moved out by the minimum thickness (no cut surfaces); the reach keeps every surface
 /// near the hand (no blobs far from it) and the minimum thickness encloses every organ.
