@@ -274,8 +274,11 @@ TEST(Skin, EnclosesEveryOrganBuiltinHand) {
     // Spread, no digit touches another: no handle either (the built-in hand had a window in the
     // first web space until the adductor's oblique head filled it, docs/default-anatomy.md).
     EXPECT_EQ(expectEnclosed(rig, animationPose(rig, "spread", -1), "spread"), 2);
-    for (int f : {3, 6})
-        expectEnclosed(rig, animationPose(rig, "index-wave", f), "wave");
+    // Frame 3: the index on its way, no handle. Frame 6: the index and middle fingertips touch,
+    // and the slit between the fingers below the contact is a handle of the hand's own shape (at
+    // most that one: Euler 0, measured 0).
+    EXPECT_EQ(expectEnclosed(rig, animationPose(rig, "index-wave", 3), "wave 3"), 2);
+    EXPECT_GE(expectEnclosed(rig, animationPose(rig, "index-wave", 6), "wave 6"), 0);
 }
 
 TEST(Skin, EnclosesEveryOrganMyoHand) {
@@ -284,7 +287,7 @@ TEST(Skin, EnclosesEveryOrganMyoHand) {
     const Rig& rig = myohandSkinRig(dir);
     expectEnclosed(rig, restPose(rig), "MyoHand rest");
     expectEnclosed(rig, animationPose(rig, "fist", -1), "MyoHand fist");
-    expectEnclosed(rig, animationPose(rig, "index-wave", 3), "MyoHand wave");
+    EXPECT_EQ(expectEnclosed(rig, animationPose(rig, "index-wave", 3), "MyoHand wave 3"), 2);
     EXPECT_EQ(expectEnclosed(rig, animationPose(rig, "spread", -1), "MyoHand spread"), 2);
 }
 
