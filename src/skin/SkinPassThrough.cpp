@@ -45,10 +45,7 @@ SkinPassThrough::SkinPassThrough(std::vector<Vec3> pointsMm, const std::vector<d
     for (int a = 0; a < 3; ++a)
         cells_[a] = int(std::floor((box.hi[a] - box.lo[a]) / radiusMm_)) + 1;
     auto cellOf = [&](const Vec3& p, int a) {
-        return std::clamp(int(std::floor((p[a] - origin_[a]) / radiusMm_)), 0, cells_[a] - 1);
-    };
-    auto cellIndex = [&](int x, int y, int z) {
-        return (size_t(z) * cells_[1] + y) * cells_[0] + x;
+        return std::clamp(cellCoordinate(p, a), 0, cells_[a] - 1);
     };
     const size_t cellCount = size_t(cells_[0]) * cells_[1] * cells_[2];
     cellStart_.assign(cellCount + 1, 0);

@@ -38,18 +38,25 @@ class SkinPassThrough {
     void appendChangedBounds(const SkinPassThrough& earlier, std::vector<Aabb>& out) const;
 
   private:
+    // p's cell along axis a, unclamped (cubes of the radius from origin_).
+    int cellCoordinate(const Vec3& p, int a) const {
+        return int(std::floor((p[a] - origin_[a]) / radiusMm_));
+    }
+    size_t cellIndex(int x, int y, int z) const {
+        return (size_t(z) * cells_[1] + y) * cells_[0] + x;
+    }
     // Calls visit(j) for every point j in the 27 cells around p (a superset of those within the
     // radius).
     template <class Visit> void forEachPointNear(const Vec3& p, Visit visit) const {
         int c[3];
         for (int a = 0; a < 3; ++a) {
-            c[a] = int(std::floor((p[a] - origin_[a]) / radiusMm_));
+            c[a] = cellCoordinate(p, a);
             if (c[a] < -1 || c[a] > cells_[a]) return; // farther than the radius from every point
         }
         for (int z = std::max(c[2] - 1, 0); z <= std::min(c[2] + 1, cells_[2] - 1); ++z)
             for (int y = std::max(c[1] - 1, 0); y <= std::min(c[1] + 1, cells_[1] - 1); ++y)
                 for (int x = std::max(c[0] - 1, 0); x <= std::min(c[0] + 1, cells_[0] - 1); ++x) {
-                    const size_t cell = (size_t(z) * cells_[1] + y) * cells_[0] + x;
+                    const size_t cell = cellIndex(x, y, z);
                     for (uint32_t k = cellStart_[cell]; k < cellStart_[cell + 1]; ++k)
                         visit(cellPoints_[k]);
                 }
