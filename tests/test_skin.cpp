@@ -334,7 +334,7 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
         const Vec3& x = p.positionMm;
         const double skinValue = sampler.wsSample(openvdb::Vec3d(x.x(), x.y(), x.z()));
         const double onSkin = std::abs(skinValue);
-        buried += skinValue < -0.5 * voxelMm; // inside the skin: under another region's surface
+        buried += skinValue < -0.5 * voxelMm; // inside the skin: the skin lies over it
         const double d = toInternal.closest(x).distance;
         worstSkin = std::max(worstSkin, onSkin);
         worstThickness = std::max(worstThickness, std::abs(d - p.thicknessMm));
@@ -345,22 +345,20 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
     std::cout << what << ": of " << checked << " control points, " << offThickness
               << " off their thickness and " << offSkin << " off the skin (" << buried
               << " of them inside it) by more than half a voxel\n";
-    // Most points: each blend group is moved onto its points (SkinPassThrough) by at most
-    // 0.75 mm, and not beside another digit; where two blend groups overlap the union keeps the
-    // outer surface (docs/skin.md, known limits). Measured on the skin within half a voxel:
-    // 99.2 % built-in, 98.8 % MyoHand (2026-12-21, the thumb's metacarpal regions clipped at the
-    // mid-surface to the other digits too); 98.2 % and 99.0 % with the correction; before it 96.2 %
-    // and 95.8 % (2026-12-20: each point's support stops 5 mm past the organs' far side below it;
-    // 95.4 % and 95.6 % with the regions beside the first web space passing through the thumb's
-    // points alone, 94.7 % and 95.4 % before). History: 94.5 % and 95.4 % with every region's fit
-    // smoothing capped at 10 mm^3 but the wrist's, the digits joined by a smooth union, a digit's
-    // regions fitting each other's points as far as their weights reach; 87 % and 90 % with only
-    // the wrist's capped, 71 % and 55 % with none, 77 % and 83 % before the neighbours' points
-    // were interpolated.
+    // Each blend group is moved onto its points (SkinPassThrough: pulled in by at most 0.75 mm,
+    // pushed out by at most 1.5 mm, not beside another digit), and the palm's group also dips
+    // under the digits' points it covers near the knuckles; what is left is inside the skin,
+    // where the blend bridges a groove or the digits' smooth union lies over a point (docs/skin.md,
+    // known limits). On the skin within half a voxel (2026-12-21): 99.5 % built-in, 99.3 %
+    // MyoHand, none outside it; 99.2 % and 98.8 % before the palm's dip and the outward cap,
+    // 98.2 % and 99.0 % before the thumb's metacarpal regions were clipped at the mid-surface,
+    // 96.2 % and 95.8 % before the correction; 71 % and 55 % with no cap on the fits' smoothing.
     EXPECT_LE(double(offThickness), 0.05 * double(checked))
         << what << ": " << offThickness << " of " << checked << ", worst " << worstThickness;
-    EXPECT_LE(double(offSkin), 0.02 * double(checked))
+    EXPECT_LE(double(offSkin), 0.01 * double(checked))
         << what << ": " << offSkin << " of " << checked << ", worst " << worstSkin;
+    // Nowhere thinner than requested: no point is outside the skin by more than half a voxel.
+    EXPECT_EQ(offSkin - buried, 0u) << what;
 }
 
 TEST(Skin, ThicknessAtControlPointsBuiltinHand) {

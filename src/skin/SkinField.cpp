@@ -50,15 +50,23 @@ constexpr double kMaxReachMm = 14.0;
 // surface, and the blend would bury them (the thickness test).
 constexpr double kDigitUnionBlendMm = 2.0;
 // Each blend group is moved onto its control points by a correction of this support radius
-// (SkinPassThrough; mm, about twice the points' spacing), by at most kPassThroughMaxMm: the
-// points the blend misses by more lie in grooves it bridges (between MyoHand's extensor tendons
-// at the knuckles), and pulling the skin down to them in full made pits, one a handle. Points
-// within kPassThroughDigitClearanceMm of the mid-surface to another digit are held where the
-// blend puts them: moved out in full, two fingers' skins met in a bar across the cleft between
-// them (a handle on MyoHand at rest). Measured in docs/skin.md.
+// (SkinPassThrough; mm, about twice the points' spacing). Pulled in, by at most
+// kPassThroughMaxMm: the points the blend lies outside of by more sit in grooves it bridges
+// (between MyoHand's extensor tendons at the knuckles), and pulling the skin down to them in
+// full made pits, one a handle. Pushed out, by at most kPassThroughMaxOutwardMm: that makes no
+// pit, and puts MyoHand's palmar points over the 4th metacarpal (missed by 0.8-1.1 mm) on the
+// skin. Points within kPassThroughDigitClearanceMm of the mid-surface to another digit are held
+// where the blend puts them: moved out in full, two fingers' skins met in a bar across the
+// cleft between them (a handle on MyoHand at rest). Measured in docs/skin.md.
 constexpr double kPassThroughRadiusMm = 8.0;
 constexpr double kPassThroughMaxMm = 0.75;
+constexpr double kPassThroughMaxOutwardMm = 1.5;
 constexpr double kPassThroughDigitClearanceMm = 2.0;
+// The palm's group reaches over the digits' bases and buries their points near the knuckles
+// (by 0.3-1.8 mm): it is also corrected, in full, at another group's points it covers by less
+// than this (mm), so that its surface dips under theirs and the digit's own surface shows.
+// Deeper than this a point lies under the palm proper (a fingertip on the palm in a fist).
+constexpr double kPalmCoverMaxMm = 2.0;
 // Regions with fewer exposed fit points than this are left to their neighbours this frame.
 constexpr size_t kMinFitPoints = 12;
 // The skin approximates its points rather than interpolating them (Hrbf::fit's smoothing, in
@@ -483,6 +491,7 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
     for (uint32_t i = 0; i < placed.size(); ++i)
         if (placed[i].kept) kept.push_back(i);
     std::vector<double> misses(kept.size());
+    std::vector<double> palmMisses(kept.size(), OrganField::kFarOutside); // other groups' points
     tbb::parallel_for(size_t(0), kept.size(), [&](size_t k) {
         const uint32_t i = kept[k];
         const int g = groupOfRegion[skin.points[i].region];
@@ -493,9 +502,13 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
                                 -kPassThroughDigitClearanceMm) {
             miss = 0.0; // beside another digit: held where the blend puts it
         } else {
-            miss = std::clamp(miss, -kPassThroughMaxMm, kPassThroughMaxMm);
+            miss = std::clamp(miss, -kPassThroughMaxMm, kPassThroughMaxOutwardMm);
         }
         misses[k] = miss;
+        if (g != 0) {
+            const double palm = primitive->groupValue(placed[i].positionMm, 0);
+            if (palm < 0.0 && palm > -kPalmCoverMaxMm) palmMisses[k] = palm;
+        }
     });
     for (int g = 0; g < SkinPrimitive::kGroups; ++g) {
         std::vector<Vec3> positions;
@@ -503,10 +516,12 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         std::vector<uint32_t> ids;
         for (size_t k = 0; k < kept.size(); ++k) {
             const uint32_t i = kept[k];
-            if (groupOfRegion[skin.points[i].region] != g || misses[k] >= OrganField::kFarOutside)
-                continue;
+            const double m = groupOfRegion[skin.points[i].region] == g ? misses[k]
+                             : g == 0                                  ? palmMisses[k]
+                                                                       : OrganField::kFarOutside;
+            if (m >= OrganField::kFarOutside) continue;
             positions.push_back(placed[i].positionMm);
-            groupMisses.push_back(misses[k]);
+            groupMisses.push_back(m);
             ids.push_back(i);
         }
         primitive->setPassThrough(g, SkinPassThrough(std::move(positions), groupMisses,
