@@ -170,49 +170,73 @@ TEST(SkinRegions, OnePerPhalanxAndMetacarpalPlusEminencesAndWrist) {
 }
 
 // A region's weight is the sum over its points of (1 - d^2 / radius^2)^3 within each point's
-// support (skinSupportRadiusMm: R outward, up to `inward` x R below its tangent plane): the
-// vectorised loop against that definition, for point counts that leave padding.
+// support (skinSupportRadiusMm: R outward, up to `inward` x R below its tangent plane; on a
+// finger, group 2-5, the inward growth steps to none as the normal turns dorsal, -y in the bone
+// frame, cosine 0.35 .. -0.35): the vectorised loop against that definition, for point counts
+// that leave padding, on the palm's group and a finger's.
 TEST(SkinRegionField, WeightIsTheSumOfThePointsSupports) {
     std::mt19937 rng(11);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     size_t faded = 0;
-    for (size_t count : {1u, 4u, 37u}) {
-        std::vector<Vec3> points, normals;
-        for (size_t k = 0; k < count; ++k) {
-            points.push_back(Vec3(u(rng), u(rng), u(rng)) * 10.0);
-            normals.push_back(Vec3(u(rng), u(rng), u(rng)).normalized());
-        }
-        const double radius = 6.0;
-        Rigid worldFromRegion = Rigid::Identity();
-        worldFromRegion.translate(Vec3(3, -2, 1));
-        // Half the points with a through depth (fading over the 2 mm before it), half without.
-        std::vector<double> through;
-        for (size_t k = 0; k < count; ++k)
-            through.push_back(k % 2 ? radius + 4.0 + 6.0 * (1.0 + u(rng))
-                                    : std::numeric_limits<double>::infinity());
-        const SkinRegionField field(nullptr, points, normals, worldFromRegion, radius, 0, through);
-        size_t positive = 0;
-        for (int i = 0; i < 3000; ++i) {
-            const Vec3 pWorld = Vec3(u(rng), u(rng), u(rng)) * 25.0;
-            const double inward = 1.0 + (i % 5) * 0.5; // 1 .. 3
-            const Vec3 q = pWorld - Vec3(3, -2, 1);
-            double expected = 0;
+    for (const int group : {0, 3})
+        for (size_t count : {1u, 4u, 37u}) {
+            std::vector<Vec3> points, normals;
             for (size_t k = 0; k < count; ++k) {
-                const Vec3 d = q - points[k];
-                const double r = skinSupportRadiusMm(d, normals[k], radius, inward);
-                const double x = 1.0 - d.squaredNorm() / (r * r);
-                const double depth = -d.dot(normals[k]);
-                const double t = std::clamp((through[k] - depth) / 2.0, 0.0, 1.0);
-                faded += x > 0 && t < 1;
-                if (x > 0) expected += x * x * x * t * t * (3.0 - 2.0 * t);
+                points.push_back(Vec3(u(rng), u(rng), u(rng)) * 10.0);
+                normals.push_back(Vec3(u(rng), u(rng), u(rng)).normalized());
             }
-            const double w = field.weight(pWorld, inward);
-            ASSERT_NEAR(w, expected, 1e-12 * (1.0 + expected)) << count << " points, " << i;
-            positive += expected > 0;
+            const double radius = 6.0;
+            Rigid worldFromRegion = Rigid::Identity();
+            worldFromRegion.translate(Vec3(3, -2, 1));
+            // Half the points with a through depth (fading over the 2 mm before it), half without.
+            std::vector<double> through;
+            for (size_t k = 0; k < count; ++k)
+                through.push_back(k % 2 ? radius + 4.0 + 6.0 * (1.0 + u(rng))
+                                        : std::numeric_limits<double>::infinity());
+            const SkinRegionField field(nullptr, points, normals, worldFromRegion, radius, group,
+                                        through);
+            size_t positive = 0;
+            for (int i = 0; i < 3000; ++i) {
+                const Vec3 pWorld = Vec3(u(rng), u(rng), u(rng)) * 25.0;
+                const double inward = 1.0 + (i % 5) * 0.5; // 1 .. 3
+                const Vec3 q = pWorld - Vec3(3, -2, 1);
+                double expected = 0;
+                for (size_t k = 0; k < count; ++k) {
+                    const Vec3 d = q - points[k];
+                    const double s = std::clamp((normals[k].y() + 0.35) / 0.7, 0.0, 1.0);
+                    const double growth = group == 0 ? 1.0 : s * s * (3.0 - 2.0 * s);
+                    const double r =
+                        skinSupportRadiusMm(d, normals[k], radius, 1.0 + (inward - 1.0) * growth);
+                    const double x = 1.0 - d.squaredNorm() / (r * r);
+                    const double depth = -d.dot(normals[k]);
+                    const double t = std::clamp((through[k] - depth) / 2.0, 0.0, 1.0);
+                    faded += x > 0 && t < 1;
+                    if (x > 0) expected += x * x * x * t * t * (3.0 - 2.0 * t);
+                }
+                const double w = field.weight(pWorld, inward);
+                ASSERT_NEAR(w, expected, 1e-12 * (1.0 + expected))
+                    << "group " << group << ", " << count << " points, " << i;
+                positive += expected > 0;
+            }
+            EXPECT_GT(positive, 50u); // the supports were hit, not only missed
         }
-        EXPECT_GT(positive, 100u); // the supports were hit, not only missed
-    }
     EXPECT_GT(faded, 10u); // and some points beyond their through depth
+}
+
+// Below a finger's dorsal point the support reaches only R (the back of the hand proximal of a
+// knuckle is below the knuckle's tangent planes; docs/skin.md); below a palmar one, and below
+// any point of the palm's group, up to 3 R.
+TEST(SkinRegionField, FingerDorsalPointsDoNotReachInward) {
+    const double radius = 8.0;
+    auto weightBelow = [&](int group, const Vec3& normal) {
+        const SkinRegionField field(nullptr, {Vec3::Zero()}, {normal}, Rigid::Identity(), radius,
+                                    group);
+        return field.weight(-1.5 * radius * normal, skinMaxInwardReach()); // 1.5 R inward
+    };
+    EXPECT_EQ(weightBelow(2, -Vec3::UnitY()), 0.0); // finger, dorsal
+    EXPECT_GT(weightBelow(2, Vec3::UnitY()), 0.1);  // finger, palmar
+    EXPECT_GT(weightBelow(0, -Vec3::UnitY()), 0.1); // palm, dorsal
+    EXPECT_GT(weightBelow(1, -Vec3::UnitY()), 0.1); // thumb, dorsal
 }
 
 // A control point's support stops past the far side of the organs below it: through a ball of

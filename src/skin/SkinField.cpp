@@ -32,7 +32,7 @@ constexpr double kInwardReach = 3.0;
 constexpr double kThroughMarginMm = 5.0;
 constexpr double kThroughFadeMm = 2.0;
 // Doubles per block of four own points in SkinRegionField::ownPacked_.
-constexpr size_t kPackedPerBlock = 28;
+constexpr size_t kPackedPerBlock = 32;
 // ... but only near the internal structure (mm): a concave part of the surface (the thumb's web)
 // has outside behind its tangent planes. Full reach where I < kInwardGateMm, none beyond
 // kInwardGateMm + 2, smoothly between.
@@ -128,6 +128,7 @@ SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
             block[4 * (3 + a)] = n[a];
         }
         block[24] = k < own_.size() ? std::min(ownThrough_[k], 1e30) : 1e30;
+        block[28] = k < own_.size() ? inwardGrowth(ownNormals_[k]) : 0.0;
     }
 }
 
@@ -165,6 +166,19 @@ double skinThroughDepthMm(const InternalField& internal, const Vec3& pointWorld,
     return std::max(lastExit + kThroughMarginMm, minDepthMm);
 }
 
+double SkinRegionField::inwardGrowth(const Vec3& normalRegion) const {
+    // A finger's dorsal points do not reach inward: the back of the hand proximal of a knuckle
+    // lies below the knuckle's distal-facing tangent planes at the skin's own depth, and the
+    // finger's surface reached over it, standing up to 1 mm proud of the palm's with a crease
+    // along its side (docs/skin.md). Palmar points keep the full reach, which joins the finger's
+    // palmar base into the palm; the palm's and the thumb's points all keep it. The step follows
+    // the thickness's from dorsal to palmar (normal . palmar axis -0.35 .. 0.35; the bone
+    // frame's +y is palmar).
+    if (group_ < 2) return 1.0;
+    const double s = std::clamp((normalRegion.y() + 0.35) / 0.7, 0.0, 1.0);
+    return s * s * (3.0 - 2.0 * s);
+}
+
 double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
     const Vec3 q = regionFromWorld_ * pWorld;
     // No point's support reaches farther than inward R.
@@ -198,7 +212,8 @@ double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
         const __m256d depth = _mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(dn, negInvR), zero), one);
         const __m256d smooth =
             _mm256_mul_pd(_mm256_mul_pd(depth, depth), _mm256_fnmadd_pd(two, depth, three));
-        const __m256d radius = _mm256_mul_pd(R, _mm256_fmadd_pd(inwardMinusOne, smooth, one));
+        const __m256d growth = _mm256_mul_pd(inwardMinusOne, _mm256_loadu_pd(block + 28));
+        const __m256d radius = _mm256_mul_pd(R, _mm256_fmadd_pd(growth, smooth, one));
         const __m256d x = _mm256_sub_pd(one, _mm256_div_pd(d2, _mm256_mul_pd(radius, radius)));
         const __m256d counts = _mm256_and_pd(near, _mm256_cmp_pd(x, zero, _CMP_GT_OQ));
         // Fade before the through depth: t = clamp((through - depth) / fade, 0, 1), smoothed.
@@ -219,7 +234,8 @@ double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
         const Vec3 d = q - own_[k];
         const double d2 = d.squaredNorm();
         if (d2 >= maxRadius2) continue;
-        const double radius = skinSupportRadiusMm(d, ownNormals_[k], radiusMm_, inward);
+        const double radius = skinSupportRadiusMm(
+            d, ownNormals_[k], radiusMm_, 1.0 + (inward - 1.0) * inwardGrowth(ownNormals_[k]));
         const double x = 1.0 - d2 / (radius * radius);
         const double t =
             std::clamp((ownThrough_[k] + d.dot(ownNormals_[k])) / kThroughFadeMm, 0.0, 1.0);

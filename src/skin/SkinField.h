@@ -54,7 +54,8 @@ class SkinRegionField {
                     double weightRadiusMm, int group, std::vector<double> ownThroughMm = {});
     /// World bounds of the weight's support.
     const Aabb& bounds() const { return worldBounds_; }
-    /// Weight at p (world mm); `inward` (1..3) scales how far the support reaches into the hand.
+    /// Weight at p (world mm); `inward` (1..3) scales how far the support reaches into the hand
+    /// (on a finger's dorsal side not at all: inwardGrowth).
     double weight(const Vec3& pWorld, double inward) const;
     /// Value at p (world mm); contactMm: digitContactValue of the region's group (its digit) at p
     /// (ignored for the palm's group, 0).
@@ -66,12 +67,15 @@ class SkinRegionField {
     uint64_t fingerprint() const;
 
   private:
+    // 0..1: how much of `inward` an own point with this normal (region frame) gets.
+    double inwardGrowth(const Vec3& normalRegion) const;
     std::shared_ptr<const Hrbf> hrbf_;
     std::vector<Vec3> own_, ownNormals_; // region frame
     std::vector<double> ownThrough_;     // mm, one per own point
     Aabb ownBox_;                        // of own_, region frame
-    // own_, ownNormals_ and ownThrough_ as x[4] y[4] z[4] nx[4] ny[4] nz[4] through[4] blocks for
-    // the AVX2 weight loop; padding points lie far away (no weight).
+    // own_, ownNormals_, ownThrough_ and inwardGrowth as x[4] y[4] z[4] nx[4] ny[4] nz[4]
+    // through[4] growth[4] blocks for the AVX2 weight loop; padding points lie far away (no
+    // weight).
     std::vector<double> ownPacked_;
     Rigid regionFromWorld_;
     double radiusMm_;
@@ -90,7 +94,8 @@ class SkinRegionField {
 ///
 /// with W_g f_g = sum over the group's regions r of w_r f_r, W_g = sum of w_r, F = I(p) -
 /// minThicknessMm, and c_g the group's SkinPassThrough, which moves the group's blend onto the
-/// group's control points (faded with the weight, so that the value stays continuous).
+/// group's control points (faded with the weight, so that the value stays continuous); the
+/// palm's also onto the digits' points it covers near the knuckles (skinField).
 /// I is the internal structure's function, evaluated once per point together with the bones'
 /// minimum per digit, from which the digit groups' contact values follow. Inside a group the
 /// regions blend without creases; where every weight fades, the group falls back to the internal
