@@ -218,7 +218,9 @@ TEST(SkinRegionField, WeightIsTheSumOfThePointsSupports) {
                     << "group " << group << ", " << count << " points, " << i;
                 positive += expected > 0;
             }
-            EXPECT_GT(positive, 50u); // the supports were hit, not only missed
+            // The supports were hit, not only missed (fewer on a finger: its dorsal points
+            // reach only R inward).
+            EXPECT_GT(positive, group == 0 ? 100u : 50u);
         }
     EXPECT_GT(faded, 10u); // and some points beyond their through depth
 }

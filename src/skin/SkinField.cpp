@@ -171,12 +171,9 @@ double SkinRegionField::inwardGrowth(const Vec3& normalRegion) const {
     // lies below the knuckle's distal-facing tangent planes at the skin's own depth, and the
     // finger's surface reached over it, standing up to 1 mm proud of the palm's with a crease
     // along its side (docs/skin.md). Palmar points keep the full reach, which joins the finger's
-    // palmar base into the palm; the palm's and the thumb's points all keep it. The step follows
-    // the thickness's from dorsal to palmar (normal . palmar axis -0.35 .. 0.35; the bone
-    // frame's +y is palmar).
-    if (group_ < 2) return 1.0;
-    const double s = std::clamp((normalRegion.y() + 0.35) / 0.7, 0.0, 1.0);
-    return s * s * (3.0 - 2.0 * s);
+    // palmar base into the palm; the palm's and the thumb's points all keep it. The step is the
+    // thickness's from dorsal to palmar (the bone frame's +y is palmar).
+    return group_ < 2 ? 1.0 : skinPalmarShare(normalRegion.y());
 }
 
 double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
@@ -317,11 +314,14 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
     return b;
 }
 
-double SkinPrimitive::groupValue(const Vec3& p, int group) const {
+std::array<double, SkinPrimitive::kGroups> SkinPrimitive::groupValues(const Vec3& p) const {
     const Blend b = blend(p);
-    return b.weighted[group]
-               ? b.group[group] - b.correctionScale[group] * passThrough_[size_t(group)].value(p)
-               : OrganField::kFarOutside;
+    std::array<double, kGroups> values;
+    for (int g = 0; g < kGroups; ++g)
+        values[size_t(g)] =
+            b.weighted[g] ? b.group[g] - b.correctionScale[g] * passThrough_[size_t(g)].value(p)
+                          : OrganField::kFarOutside;
+    return values;
 }
 
 double SkinPrimitive::value(const Vec3& p) const {
@@ -511,7 +511,9 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
     tbb::parallel_for(size_t(0), kept.size(), [&](size_t k) {
         const uint32_t i = kept[k];
         const int g = groupOfRegion[skin.points[i].region];
-        double miss = primitive->groupValue(placed[i].positionMm, g);
+        const std::array<double, SkinPrimitive::kGroups> values =
+            primitive->groupValues(placed[i].positionMm);
+        double miss = values[size_t(g)];
         if (std::abs(miss) >= OrganField::kFarOutside) {
             miss = OrganField::kFarOutside; // the group does not reach it: not a constraint
         } else if (g > 0 && digitContactValue(*digits, g, placed[i].positionMm) >
@@ -521,10 +523,7 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
             miss = std::clamp(miss, -kPassThroughMaxMm, kPassThroughMaxOutwardMm);
         }
         misses[k] = miss;
-        if (g != 0) {
-            const double palm = primitive->groupValue(placed[i].positionMm, 0);
-            if (palm < 0.0 && palm > -kPalmCoverMaxMm) palmMisses[k] = palm;
-        }
+        if (g != 0 && values[0] < 0.0 && values[0] > -kPalmCoverMaxMm) palmMisses[k] = values[0];
     });
     for (int g = 0; g < SkinPrimitive::kGroups; ++g) {
         std::vector<Vec3> positions;

@@ -115,11 +115,11 @@ class SkinPrimitive : public FieldPrimitive {
     bool appendChangedBounds(const FieldPrimitive& earlier, std::vector<Aabb>& out) const override;
     /// Blend groups: 0 the palm, 1-5 the digits.
     static constexpr int kGroups = 6;
-    /// Group `group`'s blended value at p (world mm), its correction subtracted; kFarOutside
-    /// where none of its regions weighs p.
-    double groupValue(const Vec3& pWorld, int group) const;
+    /// Every group's blended value at p (world mm), its correction subtracted; kFarOutside for
+    /// a group none of whose regions weighs p.
+    std::array<double, kGroups> groupValues(const Vec3& pWorld) const;
     /// The correction subtracted from group `group`'s blend before the union (SkinPassThrough):
-    /// made from groupValue at the group's control points, so set it after construction.
+    /// made from groupValues at the group's control points, so set it after construction.
     void setPassThrough(int group, SkinPassThrough passThrough) {
         passThrough_.at(size_t(group)) = std::move(passThrough);
     }

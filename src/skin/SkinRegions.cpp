@@ -142,10 +142,13 @@ uint32_t skinRegionOf(const Rig& rig, const std::vector<SkinRegion>& regions, in
     throw Error("skin: no region for bone '" + b.name + "'");
 }
 
-double skinThicknessMm(const SkinRegion& region, double palmarCosine) {
-    // Smooth step from dorsal to palmar across the sides (cosine -0.35 .. 0.35).
+double skinPalmarShare(double palmarCosine) {
     const double x = std::clamp((palmarCosine + 0.35) / 0.7, 0.0, 1.0);
-    const double w = x * x * (3.0 - 2.0 * x);
+    return x * x * (3.0 - 2.0 * x);
+}
+
+double skinThicknessMm(const SkinRegion& region, double palmarCosine) {
+    const double w = skinPalmarShare(palmarCosine);
     return region.dorsalThicknessMm + w * (region.palmarThicknessMm - region.dorsalThicknessMm);
 }
 

@@ -21,10 +21,14 @@ std::vector<SkinRegion> skinRegions(const Rig& rig);
 uint32_t skinRegionOf(const Rig& rig, const std::vector<SkinRegion>& regions, int bone,
                       const Vec3& normalWorld);
 
+/// @brief How palmar (0 dorsal .. 1 palmar) a point is whose outward normal makes cosine
+/// palmarCosine with its bone's palmar axis (+1 palmar, -1 dorsal): a smooth step across the
+/// sides of the bone (cosine -0.35 .. 0.35).
+double skinPalmarShare(double palmarCosine);
+
 /// @brief Requested skin thickness (mm) in a region for a point whose outward normal makes
-/// cosine palmarCosine with the region bone's palmar axis (+1 palmar, -1 dorsal): the palmar
-/// value on the palmar side, the dorsal value on the dorsal side, a smooth step between them
-/// across the sides of the bone.
+/// cosine palmarCosine with the region bone's palmar axis: the dorsal value stepping to the
+/// palmar one by skinPalmarShare.
 double skinThicknessMm(const SkinRegion& region, double palmarCosine);
 
 /// @brief Whether two regions share a border (their HRBFs then interpolate each other's control
