@@ -5,6 +5,7 @@
 #include "animation/Animation.h"
 #include "compare/MeshDistance.h"
 #include "core/Error.h"
+#include "field/Hrbf.h"
 #include "io/RigFile.h"
 #include "pipeline/Frame.h"
 #include "pipeline/OrganFields.h"
@@ -241,6 +242,39 @@ TEST(SkinRegionField, FingerDorsalPointsDoNotReachInward) {
     EXPECT_GT(weightBelow(1, -Vec3::UnitY()), 0.1); // thumb, dorsal
 }
 
+// In the palmar web a finger's skin may pass the mid-surface to the next digit by up to 1.5 mm
+// (one sheet of skin between the fingers' bases, not two contact faces): full palmar of the
+// bone's axis within the web's length from the knuckle, none dorsal of it, past 1.6 web lengths,
+// or without a web. The region's value is at least the contact value less that overlap.
+TEST(SkinRegionField, FingerMayPassTheMidSurfaceOnlyInThePalmarWeb) {
+    std::vector<Vec3> points, normals;
+    for (int i = 0; i < 40; ++i) { // a ball of radius 5 mm around the bone's axis
+        const double z = -1.0 + (i + 0.5) / 20.0, r = std::sqrt(1.0 - z * z), a = 2.4 * i;
+        normals.emplace_back(r * std::cos(a), r * std::sin(a), z);
+        points.push_back(Vec3(10, 0, 0) + 5.0 * normals.back());
+    }
+    const auto hrbf = std::make_shared<const Hrbf>(Hrbf::fit(points, normals));
+    const double webMm = 10.0;
+    const SkinRegionField web(hrbf, points, normals, Rigid::Identity(), 8.0, 3, {}, webMm);
+    const SkinRegionField noWeb(hrbf, points, normals, Rigid::Identity(), 8.0, 3);
+    const Vec3 palmarInWeb(5, 4, 0), dorsalInWeb(5, -2, 0), palmarDistal(16, 4, 0);
+    EXPECT_NEAR(web.webOverlapMm(palmarInWeb), 1.5, 1e-12);
+    EXPECT_EQ(web.webOverlapMm(dorsalInWeb), 0.0);
+    EXPECT_EQ(web.webOverlapMm(palmarDistal), 0.0);
+    const double halfway = web.webOverlapMm(Vec3(13, 4, 0)); // halfway along the fade
+    EXPECT_NEAR(halfway, 0.75, 1e-12);
+    EXPECT_EQ(noWeb.webOverlapMm(palmarInWeb), 0.0);
+    // The contact value far above the HRBF's: the value is the contact value less the overlap.
+    for (const Vec3& p : {palmarInWeb, dorsalInWeb, palmarDistal}) {
+        const double contactMm = noWeb.value(p, -1e9) + 10.0;
+        EXPECT_NEAR(web.value(p, contactMm), contactMm - web.webOverlapMm(p), 1e-9);
+        EXPECT_NEAR(noWeb.value(p, contactMm), contactMm, 1e-9);
+    }
+    // The palm's group has no contact value.
+    const SkinRegionField palm(hrbf, points, normals, Rigid::Identity(), 8.0, 0, {}, webMm);
+    EXPECT_NEAR(palm.value(palmarInWeb, 1e9), noWeb.value(palmarInWeb, -1e9), 1e-12);
+}
+
 // A control point's support stops past the far side of the organs below it: through a ball of
 // radius 6 mm, 3 mm below the point, the far side is 15 mm down, so the support may reach 20 mm.
 TEST(SkinRegionField, ThroughDepthIsPastTheFarSideOfTheOrgansBelow) {
@@ -433,8 +467,15 @@ TEST(Skin, OneClosedSurfaceWithoutHandlesInTheRestPoseMyoHand) {
 // between MyoHand's middle and ring fingers); with them 2.15 and 1.91 mm (deepest 8.0 and 5.8);
 // 2.52 and 1.85 mm since the thumb's group stops at the mid-surface to the index (2026-12-21: it
 // had filled the built-in index-middle web's palmar side, a surface of the wrong digit).
+// The palmar webs' creases: along the line from one proximal phalanx's axis to its neighbour's
+// (at the same 10, 20 and 30 %), the skin's palmar profile in 0.25 mm steps, and its sharpest
+// turn between two steps; the mean over the nine lines. Until the fingers could pass the
+// mid-surface in the palmar web (kWebOverlapMm, 2026-12-21) each finger's skin ended in a flat
+// contact face there whose edge met the palm's web surface in a V-shaped crease: built-in mean
+// 39.8 degrees (ring-little 71-82), MyoHand 34.7; since then 11.2 and 29.1.
 struct WebGrooves {
     double meanMm = 0, deepestMm = -1e9;
+    double palmarTurnMeanDeg = 0;
 };
 WebGrooves webGrooves(const Rig& rig) {
     const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
@@ -471,6 +512,21 @@ WebGrooves webGrooves(const Rig& rig) {
                 out.deepestMm = std::max(out.deepestMm, groove);
                 ++count;
             }
+            std::vector<Vec3> profile;
+            const double lengthMm = (pb - pa).norm();
+            for (double s = 0; s <= lengthMm; s += 0.25) {
+                const Vec3 p = pa + (s / lengthMm) * (pb - pa);
+                profile.push_back(p + height(p, palmar) * palmar);
+            }
+            double sharpestDeg = 0;
+            for (size_t i = 1; i + 1 < profile.size(); ++i) {
+                const double c = (profile[i] - profile[i - 1])
+                                     .normalized()
+                                     .dot((profile[i + 1] - profile[i]).normalized());
+                sharpestDeg =
+                    std::max(sharpestDeg, std::acos(std::clamp(c, -1.0, 1.0)) * 180 / kPi);
+            }
+            out.palmarTurnMeanDeg += sharpestDeg / 9.0;
         }
     }
     out.meanMm /= count;
@@ -481,15 +537,19 @@ TEST(Skin, WebsBridgeTheFingersBases) {
     const WebGrooves builtin = webGrooves(builtinRig());
     EXPECT_LT(builtin.meanMm, 2.6);
     EXPECT_LT(builtin.deepestMm, 10.0);
+    EXPECT_LT(builtin.palmarTurnMeanDeg, 20.0);
     std::cout << "built-in: web grooves mean " << builtin.meanMm << " mm, deepest "
-              << builtin.deepestMm << " mm\n";
+              << builtin.deepestMm << " mm; palmar profile's sharpest turn, mean "
+              << builtin.palmarTurnMeanDeg << " degrees\n";
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
     const WebGrooves myohand = webGrooves(myohandSkinRig(dir));
     EXPECT_LT(myohand.meanMm, 2.6);
     EXPECT_LT(myohand.deepestMm, 10.0);
+    EXPECT_LT(myohand.palmarTurnMeanDeg, 33.0);
     std::cout << "MyoHand: web grooves mean " << myohand.meanMm << " mm, deepest "
-              << myohand.deepestMm << " mm\n";
+              << myohand.deepestMm << " mm; palmar profile's sharpest turn, mean "
+              << myohand.palmarTurnMeanDeg << " degrees\n";
 }
 
 // Index and middle fingers pressed together: their control points stop at the mid-surface

@@ -49,6 +49,17 @@ constexpr double kMaxReachMm = 14.0;
 // 2 mm of each other. Not toward the palm: a finger's points near its knuckle lie on the palm's
 // surface, and the blend would bury them (the thickness test).
 constexpr double kDigitUnionBlendMm = 2.0;
+// In the palmar web between two fingers' bases the skin is one sheet, not two faces meeting at
+// the mid-surface: there a finger's proximal phalanx may pass the mid-surface to the next digit
+// by up to this much (mm). Clipped at the mid-surface, each finger's skin ended in a flat face
+// whose edge met the palm's web surface in a V-shaped crease along the finger's side (built-in
+// ring-little web). More than about 2 mm, the fingers' unclipped fits (steep there, far from
+// their points) lay within a voxel of the palm's surface and the sampled web got dimples.
+// The overlap is full palmar of the bone's axis within the web's length from the knuckle
+// (skinWebLengthMm) and fades to none over the next 0.6 of it and toward the dorsal side, where
+// the fingers' released surfaces stood as lumps over the knuckles. Measured in docs/skin.md.
+constexpr double kWebOverlapMm = 1.5;
+constexpr double kWebOverlapFadeFraction = 0.6;
 // Each blend group is moved onto its control points by a correction of this support radius
 // (SkinPassThrough; mm, about twice the points' spacing). Pulled in, by at most
 // kPassThroughMaxMm: the points the blend lies outside of by more sit in grooves it bridges
@@ -62,11 +73,13 @@ constexpr double kPassThroughRadiusMm = 8.0;
 constexpr double kPassThroughMaxMm = 0.75;
 constexpr double kPassThroughMaxOutwardMm = 1.5;
 constexpr double kPassThroughDigitClearanceMm = 2.0;
-// The palm's group reaches over the digits' bases and buries their points near the knuckles
-// (by 0.3-1.8 mm): it is also corrected, in full, at another group's points it covers by less
-// than this (mm), so that its surface dips under theirs and the digit's own surface shows.
-// Deeper than this a point lies under the palm proper (a fingertip on the palm in a fist).
-constexpr double kPalmCoverMaxMm = 2.0;
+// A group that reaches over another group's points buries them: the palm's over the digits'
+// bases near the knuckles (by 0.3-1.8 mm), a finger over its neighbour's in the web, where
+// the two may overlap (kWebOverlapMm). Each group is also corrected, in full, at every other
+// group's point it covers by less than this (mm), so that its surface dips under the point and
+// the point's own group shows. Deeper than this a point lies under the other group proper (a
+// fingertip on the palm in a fist).
+constexpr double kCoverMaxMm = 2.0;
 // Regions with fewer exposed fit points than this are left to their neighbours this frame.
 constexpr size_t kMinFitPoints = 12;
 // The skin approximates its points rather than interpolating them (Hrbf::fit's smoothing, in
@@ -105,10 +118,12 @@ Vec3 quantised(const Vec3& v, double step) {
 SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
                                  std::vector<Vec3> ownPointsRegion,
                                  std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
-                                 double weightRadiusMm, int group, std::vector<double> ownThroughMm)
+                                 double weightRadiusMm, int group, std::vector<double> ownThroughMm,
+                                 double webLengthMm)
     : hrbf_(std::move(hrbf)), own_(std::move(ownPointsRegion)),
       ownNormals_(std::move(ownNormalsRegion)), ownThrough_(std::move(ownThroughMm)),
-      regionFromWorld_(worldFromRegion.inverse()), radiusMm_(weightRadiusMm), group_(group) {
+      regionFromWorld_(worldFromRegion.inverse()), radiusMm_(weightRadiusMm),
+      webLengthMm_(webLengthMm), group_(group) {
     if (ownThrough_.empty())
         ownThrough_.assign(own_.size(), std::numeric_limits<double>::infinity());
     if (ownThrough_.size() != own_.size())
@@ -134,7 +149,8 @@ SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
 
 uint64_t SkinRegionField::fingerprint() const {
     Fingerprint f;
-    f.add(hrbf_.get()).add(regionFromWorld_).add(radiusMm_).add(ownBox_).add(worldBounds_);
+    f.add(hrbf_.get()).add(regionFromWorld_).add(radiusMm_).add(webLengthMm_).add(ownBox_);
+    f.add(worldBounds_);
     f.add(uint64_t(group_)).add(uint64_t(own_.size()));
     for (size_t k = 0; k < own_.size(); ++k)
         f.add(own_[k]).add(ownNormals_[k]).add(ownThrough_[k]);
@@ -242,12 +258,25 @@ double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
 #endif
 }
 
+double SkinRegionField::webOverlapMm(const Vec3& pRegion) const {
+    if (webLengthMm_ <= 0) return 0.0;
+    auto smoothStep = [](double x) {
+        x = std::clamp(x, 0.0, 1.0);
+        return x * x * (3.0 - 2.0 * x);
+    };
+    const double pastWeb =
+        smoothStep((pRegion.x() - webLengthMm_) / (kWebOverlapFadeFraction * webLengthMm_));
+    const double palmar = smoothStep((pRegion.y() + 1.0) / 4.0); // bone frame: +y palmar
+    return kWebOverlapMm * (1.0 - pastWeb) * palmar;
+}
+
 double SkinRegionField::value(const Vec3& pWorld, double contactMm) const {
+    const Vec3 q = regionFromWorld_ * pWorld;
     Vec3 g;
-    const double f = hrbf_->valueAndGradient(regionFromWorld_ * pWorld, g);
+    const double f = hrbf_->valueAndGradient(q, g);
     const double gn = g.norm();
     const double v = gn > 1e-3 ? f / gn : f;
-    return group_ > 0 ? std::max(v, contactMm) : v;
+    return group_ > 0 ? std::max(v, contactMm - webOverlapMm(q)) : v;
 }
 
 SkinPrimitive::SkinPrimitive(std::vector<SkinRegionField> regions,
@@ -483,7 +512,7 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
             fits[r].hrbf, std::vector<Vec3>(fits[r].points.begin(), fits[r].points.begin() + own),
             std::vector<Vec3>(fits[r].normals.begin(), fits[r].normals.begin() + own),
             worldFromBone[size_t(region.bone)], skinWeightRadiusMm(region.kind),
-            skinBlendGroup(rig, region), std::move(through[r]));
+            skinBlendGroup(rig, region), std::move(through[r]), skinWebLengthMm(rig, region));
         if (cache && solved[r]) cache->store(r, fits[r]);
     }
     for (const PlacedSkinPoint& p : placed)
@@ -507,7 +536,9 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
     for (uint32_t i = 0; i < placed.size(); ++i)
         if (placed[i].kept) kept.push_back(i);
     std::vector<double> misses(kept.size());
-    std::vector<double> palmMisses(kept.size(), OrganField::kFarOutside); // other groups' points
+    // coverMisses[k][h]: group h's value at kept point k of another group, where h covers it
+    using GroupValues = std::array<double, SkinPrimitive::kGroups>;
+    std::vector<GroupValues> coverMisses(kept.size());
     tbb::parallel_for(size_t(0), kept.size(), [&](size_t k) {
         const uint32_t i = kept[k];
         const int g = groupOfRegion[skin.points[i].region];
@@ -523,7 +554,12 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
             miss = std::clamp(miss, -kPassThroughMaxMm, kPassThroughMaxOutwardMm);
         }
         misses[k] = miss;
-        if (g != 0 && values[0] < 0.0 && values[0] > -kPalmCoverMaxMm) palmMisses[k] = values[0];
+        coverMisses[k].fill(OrganField::kFarOutside);
+        for (int h = 0; h < SkinPrimitive::kGroups; ++h) {
+            const double covered = values[size_t(h)];
+            if (h != g && covered < 0.0 && covered > -kCoverMaxMm)
+                coverMisses[k][size_t(h)] = covered;
+        }
     });
     for (int g = 0; g < SkinPrimitive::kGroups; ++g) {
         std::vector<Vec3> positions;
@@ -531,9 +567,8 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         std::vector<uint32_t> ids;
         for (size_t k = 0; k < kept.size(); ++k) {
             const uint32_t i = kept[k];
-            const double m = groupOfRegion[skin.points[i].region] == g ? misses[k]
-                             : g == 0                                  ? palmMisses[k]
-                                                                       : OrganField::kFarOutside;
+            const double m =
+                groupOfRegion[skin.points[i].region] == g ? misses[k] : coverMisses[k][size_t(g)];
             if (m >= OrganField::kFarOutside) continue;
             positions.push_back(placed[i].positionMm);
             groupMisses.push_back(m);

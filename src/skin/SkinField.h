@@ -49,17 +49,27 @@ class SkinRegionField {
     /// its support may reach, the far side of the internal structure (skinThroughDepthMm); the
     /// weight fades over the last 2 mm before it, so that a point does not weigh the skin on the
     /// hand's other side. Empty: no limit; otherwise one per own point (an Error if not).
+    /// webLengthMm (skinWebLengthMm): on a finger's proximal phalanx, how far from the knuckle
+    /// the palmar web reaches; there the region may pass the mid-surface to the next digit by
+    /// up to 1.5 mm (webOverlapMm). 0: nowhere.
     SkinRegionField(std::shared_ptr<const Hrbf> hrbf, std::vector<Vec3> ownPointsRegion,
                     std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
-                    double weightRadiusMm, int group, std::vector<double> ownThroughMm = {});
+                    double weightRadiusMm, int group, std::vector<double> ownThroughMm = {},
+                    double webLengthMm = 0.0);
     /// World bounds of the weight's support.
     const Aabb& bounds() const { return worldBounds_; }
     /// Weight at p (world mm); `inward` (1..3) scales how far the support reaches into the hand
     /// (on a finger's dorsal side not at all: inwardGrowth).
     double weight(const Vec3& pWorld, double inward) const;
     /// Value at p (world mm); contactMm: digitContactValue of the region's group (its digit) at p
-    /// (ignored for the palm's group, 0).
+    /// (ignored for the palm's group, 0). A digit's value is at least contactMm -
+    /// webOverlapMm(p in the region's frame).
     double value(const Vec3& pWorld, double contactMm) const;
+    /// How far (mm) the region's skin may pass the mid-surface to the next digit at p (region
+    /// frame: x along the bone from its proximal joint, +y palmar): kWebOverlapMm palmar of the
+    /// bone's axis within the web's length, fading to 0 over the next 0.6 of that length and
+    /// from 3 mm palmar to 1 mm dorsal of the axis; 0 without a web.
+    double webOverlapMm(const Vec3& pRegion) const;
     /// The blend group (skinBlendGroup): the digit, the thumb's metacarpal included; 0 for the
     /// palm and wrist.
     int group() const { return group_; }
@@ -79,6 +89,7 @@ class SkinRegionField {
     std::vector<double> ownPacked_;
     Rigid regionFromWorld_;
     double radiusMm_;
+    double webLengthMm_; // mm from the proximal joint; 0: no web
     Aabb worldBounds_;
     int group_;
 };
@@ -94,8 +105,8 @@ class SkinRegionField {
 ///
 /// with W_g f_g = sum over the group's regions r of w_r f_r, W_g = sum of w_r, F = I(p) -
 /// minThicknessMm, and c_g the group's SkinPassThrough, which moves the group's blend onto the
-/// group's control points (faded with the weight, so that the value stays continuous); the
-/// palm's also onto the digits' points it covers near the knuckles (skinField).
+/// group's control points (faded with the weight, so that the value stays continuous), and
+/// under the other groups' points it covers by less than 2 mm (skinField).
 /// I is the internal structure's function, evaluated once per point together with the bones'
 /// minimum per digit, from which the digit groups' contact values follow. Inside a group the
 /// regions blend without creases; where every weight fades, the group falls back to the internal
