@@ -204,8 +204,7 @@ TEST(SkinRegionField, WeightIsTheSumOfThePointsSupports) {
                 double expected = 0;
                 for (size_t k = 0; k < count; ++k) {
                     const Vec3 d = q - points[k];
-                    const double s = std::clamp((normals[k].y() + 0.35) / 0.7, 0.0, 1.0);
-                    const double growth = group == 0 ? 1.0 : s * s * (3.0 - 2.0 * s);
+                    const double growth = group == 0 ? 1.0 : skinPalmarShare(normals[k].y());
                     const double r =
                         skinSupportRadiusMm(d, normals[k], radius, 1.0 + (inward - 1.0) * growth);
                     const double x = 1.0 - d.squaredNorm() / (r * r);
@@ -495,7 +494,7 @@ WebGrooves webGrooves(const Rig& rig) {
         return lo;
     };
     WebGrooves out;
-    int count = 0;
+    int count = 0, lines = 0;
     const char* fingers[] = {"2proxph", "3proxph", "4proxph", "5proxph"};
     for (int k = 0; k < 3; ++k) {
         const int a = rig.find(fingers[k]), b = rig.find(fingers[k + 1]);
@@ -526,10 +525,12 @@ WebGrooves webGrooves(const Rig& rig) {
                 sharpestDeg =
                     std::max(sharpestDeg, std::acos(std::clamp(c, -1.0, 1.0)) * 180 / kPi);
             }
-            out.palmarTurnMeanDeg += sharpestDeg / 9.0;
+            out.palmarTurnMeanDeg += sharpestDeg;
+            ++lines;
         }
     }
     out.meanMm /= count;
+    out.palmarTurnMeanDeg /= lines;
     return out;
 }
 

@@ -19,6 +19,13 @@ using Rigid = Eigen::Isometry3d;
 
 constexpr double kPi = 3.14159265358979323846;
 
+/// @brief 0 for x <= 0, 1 for x >= 1, and 3x^2 - 2x^3 between: a step with zero slope at both
+/// ends, for weights and fades that must not make a crease.
+inline double smoothStep(double x) {
+    x = std::clamp(x, 0.0, 1.0);
+    return x * x * (3.0 - 2.0 * x);
+}
+
 /// Largest coordinate (mm) the readers accept: beyond 1 km it is not a hand, and it would
 /// overflow grids and hashes; refused before it reaches them.
 constexpr double kMaxCoordinateMm = 1e6;

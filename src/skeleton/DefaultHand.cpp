@@ -14,10 +14,6 @@ namespace {
 constexpr double kJointGapMm = 0.6; ///< cartilage stand-in between articulating bones
 
 double radians(double degrees) { return degrees * kPi / 180.0; }
-double smoothstep(double t) {
-    t = std::clamp(t, 0.0, 1.0);
-    return t * t * (3.0 - 2.0 * t);
-}
 double lerp(double a, double b, double t) { return a + (b - a) * t; }
 
 /// Right-handed-free bone frame: origin at the base (s = 0), axis towards the distal end,
@@ -143,14 +139,14 @@ std::vector<MeridianPoint> buildMeridian(const LongBoneSpec& b) {
         if (s < sWaist) {
             const double t = (s - s0) / (sWaist - s0);
             r = b.waistRadius + (b.baseRadius - b.waistRadius) * (1 - t) * (1 - t);
-            kx = lerp(b.baseKx, b.waistKx, smoothstep(t));
+            kx = lerp(b.baseKx, b.waistKx, smoothStep(t));
         } else {
             const double t = (s - sWaist) / (s1 - sWaist);
             r = b.waistRadius + (rNeck - b.waistRadius) * t * t;
-            kx = lerp(b.waistKx, b.headKx, smoothstep(t));
+            kx = lerp(b.waistKx, b.headKx, smoothStep(t));
         }
         const double u = (s - s0) / (s1 - s0);
-        const double dz = b.bow * std::sin(kPi * u) * smoothstep(u * 5) * smoothstep((1 - u) * 5);
+        const double dz = b.bow * std::sin(kPi * u) * smoothStep(u * 5) * smoothStep((1 - u) * 5);
         m.push_back({s, r, kx, dz, false});
     }
     // Head arc from the neck to the tip; the articular part (up to 75 deg) is exact.
@@ -667,7 +663,7 @@ void buildDefaultHand(std::vector<NamedMesh>& bones, std::vector<DefaultHandJoin
         TriangleMesh m = forearmBone(r, radiusFace);
         for (Vec3& v : m.vertices) {
             const double s = v.y() - radiusFace.y();
-            const double w = 1.0 - smoothstep(s / 22.0);
+            const double w = 1.0 - smoothStep(s / 22.0);
             v.y() -= w * (inclination * (v.x() - radiusFace.x()) +
                           palmarTilt * (v.z() - radiusFace.z()));
         }

@@ -158,8 +158,7 @@ uint64_t SkinRegionField::fingerprint() const {
 }
 
 double skinSupportRadiusMm(const Vec3& d, const Vec3& normal, double radiusMm, double inward) {
-    const double depth = std::clamp(-d.dot(normal) / radiusMm, 0.0, 1.0);
-    return radiusMm * (1.0 + (inward - 1.0) * depth * depth * (3.0 - 2.0 * depth));
+    return radiusMm * (1.0 + (inward - 1.0) * smoothStep(-d.dot(normal) / radiusMm));
 }
 
 double skinMaxInwardReach() {
@@ -250,9 +249,8 @@ double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
         const double radius = skinSupportRadiusMm(
             d, ownNormals_[k], radiusMm_, 1.0 + (inward - 1.0) * inwardGrowth(ownNormals_[k]));
         const double x = 1.0 - d2 / (radius * radius);
-        const double t =
-            std::clamp((ownThrough_[k] + d.dot(ownNormals_[k])) / kThroughFadeMm, 0.0, 1.0);
-        if (x > 0) w += x * x * x * t * t * (3.0 - 2.0 * t);
+        const double fade = smoothStep((ownThrough_[k] + d.dot(ownNormals_[k])) / kThroughFadeMm);
+        if (x > 0) w += x * x * x * fade;
     }
     return w;
 #endif
@@ -260,10 +258,6 @@ double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
 
 double SkinRegionField::webOverlapMm(const Vec3& pRegion) const {
     if (webLengthMm_ <= 0) return 0.0;
-    auto smoothStep = [](double x) {
-        x = std::clamp(x, 0.0, 1.0);
-        return x * x * (3.0 - 2.0 * x);
-    };
     const double pastWeb =
         smoothStep((pRegion.x() - webLengthMm_) / (kWebOverlapFadeFraction * webLengthMm_));
     const double palmar = smoothStep((pRegion.y() + 1.0) / 4.0); // bone frame: +y palmar
@@ -320,8 +314,8 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
                                                 : 0.5 * (digitBone[c] - other);
     };
     const double fallback = b.inner - minThicknessMm_;
-    const double gate = std::clamp((kInwardGateMm + 2.0 - b.inner) / 2.0, 0.0, 1.0);
-    const double inward = 1.0 + (kInwardReach - 1.0) * gate * gate * (3.0 - 2.0 * gate);
+    const double inward =
+        1.0 + (kInwardReach - 1.0) * smoothStep((kInwardGateMm + 2.0 - b.inner) / 2.0);
     constexpr double kFallbackWeight = 1e-3;
     // Weighted sums per blend group (digits 1-5, palm 0), regions in order.
     double sw[kGroups] = {0, 0, 0, 0, 0, 0}, swf[kGroups] = {0, 0, 0, 0, 0, 0};
@@ -535,10 +529,9 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
     std::vector<uint32_t> kept;
     for (uint32_t i = 0; i < placed.size(); ++i)
         if (placed[i].kept) kept.push_back(i);
-    std::vector<double> misses(kept.size());
-    // coverMisses[k][h]: group h's value at kept point k of another group, where h covers it
-    using GroupValues = std::array<double, SkinPrimitive::kGroups>;
-    std::vector<GroupValues> coverMisses(kept.size());
+    // misses[k][h]: what group h's correction moves it by at kept point k: for the point's own
+    // group its clamped miss, for a group covering another's point its value there
+    std::vector<std::array<double, SkinPrimitive::kGroups>> misses(kept.size());
     tbb::parallel_for(size_t(0), kept.size(), [&](size_t k) {
         const uint32_t i = kept[k];
         const int g = groupOfRegion[skin.points[i].region];
@@ -553,12 +546,11 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         } else {
             miss = std::clamp(miss, -kPassThroughMaxMm, kPassThroughMaxOutwardMm);
         }
-        misses[k] = miss;
-        coverMisses[k].fill(OrganField::kFarOutside);
+        misses[k].fill(OrganField::kFarOutside);
+        misses[k][size_t(g)] = miss;
         for (int h = 0; h < SkinPrimitive::kGroups; ++h) {
             const double covered = values[size_t(h)];
-            if (h != g && covered < 0.0 && covered > -kCoverMaxMm)
-                coverMisses[k][size_t(h)] = covered;
+            if (h != g && covered < 0.0 && covered > -kCoverMaxMm) misses[k][size_t(h)] = covered;
         }
     });
     for (int g = 0; g < SkinPrimitive::kGroups; ++g) {
@@ -567,8 +559,7 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         std::vector<uint32_t> ids;
         for (size_t k = 0; k < kept.size(); ++k) {
             const uint32_t i = kept[k];
-            const double m =
-                groupOfRegion[skin.points[i].region] == g ? misses[k] : coverMisses[k][size_t(g)];
+            const double m = misses[k][size_t(g)];
             if (m >= OrganField::kFarOutside) continue;
             positions.push_back(placed[i].positionMm);
             groupMisses.push_back(m);

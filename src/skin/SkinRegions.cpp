@@ -143,8 +143,7 @@ uint32_t skinRegionOf(const Rig& rig, const std::vector<SkinRegion>& regions, in
 }
 
 double skinPalmarShare(double palmarCosine) {
-    const double x = std::clamp((palmarCosine + 0.35) / 0.7, 0.0, 1.0);
-    return x * x * (3.0 - 2.0 * x);
+    return smoothStep((palmarCosine + 0.35) / 0.7);
 }
 
 double skinThicknessMm(const SkinRegion& region, double palmarCosine) {
