@@ -30,11 +30,28 @@ inline std::string myohandDir() {
     if (dirVar.empty())                                                                            \
     GTEST_SKIP() << "MyoHand data not found (set HANDVDB_DATA or provide ../shared/data/myohand)"
 
-/// A fresh empty folder under the temp dir, removed and re-created. The process id is part of
-/// the name because ctest runs tests in parallel processes that may ask for the same name.
+/// The process's folder for test files, TMPDIR/handvdb_test_PID (ctest runs tests in parallel
+/// processes that may ask for the same scratch name). It is removed when the process exits
+/// normally, so that repeated runs leave nothing in the temp dir; HANDVDB_KEEP_TEST_FILES=1 keeps
+/// it for a look.
+inline const std::filesystem::path& scratchRoot() {
+    struct Root {
+        std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                     ("handvdb_test_" + std::to_string(::getpid()));
+        ~Root() {
+            const char* keep = std::getenv("HANDVDB_KEEP_TEST_FILES");
+            if (keep && *keep && std::string(keep) != "0") return;
+            std::error_code ignored; // nothing to report from a destructor at exit
+            std::filesystem::remove_all(path, ignored);
+        }
+    };
+    static const Root root;
+    return root.path;
+}
+
+/// A fresh empty folder scratchRoot()/NAME, removed and re-created.
 inline std::string scratchDir(const std::string& name) {
-    auto dir = std::filesystem::temp_directory_path() /
-               ("handvdb_test_" + name + "_" + std::to_string(::getpid()));
+    const auto dir = scratchRoot() / name;
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     return dir.string();

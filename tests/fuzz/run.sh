@@ -15,7 +15,8 @@ run_one() {
   local name=$1 dir="$work/$1"
   rm -rf "$dir" && mkdir -p "$dir/corpus"
   # -rss_limit_mb and -malloc_limit_mb: an input that makes a reader allocate gigabytes is a bug.
-  if "$build/tests/fuzz/fuzz_$name" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 \
+  # TMPDIR: the target writes each input to a file (FuzzUtil.h); it stays in $dir, not in /tmp.
+  if TMPDIR="$dir" "$build/tests/fuzz/fuzz_$name" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 \
        -malloc_limit_mb=1024 -max_len=65536 -print_final_stats=1 -artifact_prefix="$dir/" \
        "$dir/corpus" "$here/corpus/$name" >"$dir/log.txt" 2>&1; then
     echo "fuzz $name: ok, $(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' "$dir/log.txt" |
