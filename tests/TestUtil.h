@@ -36,8 +36,8 @@ inline std::string myohandDir() {
 /// it for a look.
 inline const std::filesystem::path& scratchRoot() {
     struct Root {
-        std::filesystem::path path = std::filesystem::temp_directory_path() /
-                                     ("handvdb_test_" + std::to_string(::getpid()));
+        std::filesystem::path path =
+            std::filesystem::temp_directory_path() / ("handvdb_test_" + std::to_string(::getpid()));
         ~Root() {
             const char* keep = std::getenv("HANDVDB_KEEP_TEST_FILES");
             if (keep && *keep && std::string(keep) != "0") return;
@@ -68,8 +68,12 @@ inline double sanitizedVoxel(double voxelMm, double sanitizedVoxelMm) {
     return sanitizedRun() ? sanitizedVoxelMm : voxelMm;
 }
 
-inline std::string sourceDir() { return HANDVDB_SOURCE_DIR; }
-inline std::string cliPath() { return HANDVDB_CLI; }
+inline std::string sourceDir() {
+    return HANDVDB_SOURCE_DIR;
+}
+inline std::string cliPath() {
+    return HANDVDB_CLI;
+}
 
 /// The file's bytes; empty when it cannot be read.
 inline std::string slurp(const std::string& path) {
@@ -83,7 +87,9 @@ inline void writeText(const std::string& path, const std::string& text) {
 }
 
 /// Number of '\n' in S.
-inline size_t lineCount(const std::string& s) { return size_t(std::count(s.begin(), s.end(), '\n')); }
+inline size_t lineCount(const std::string& s) {
+    return size_t(std::count(s.begin(), s.end(), '\n'));
+}
 
 /// Runs `handvdb ARGS` through the shell with stdout and stderr redirected to the two files
 /// (`/dev/null` to drop one); returns the exit code, -1 when it did not exit normally.
