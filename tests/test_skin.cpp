@@ -170,6 +170,84 @@ TEST(SkinRegions, OnePerPhalanxAndMetacarpalPlusEminencesAndWrist) {
         EXPECT_GE(count[r], 8u) << rig.skin.regions[r].name;
 }
 
+// Each point's thickness is its region's averaged over the points within the blend radius (rest
+// pose): inside a region it is the region's, and where the palm (5.5 mm palmar) meets the thenar
+// and hypothenar (3.0 mm) it steps across about twice the radius instead of at the border. The
+// fingers' points average only among the phalanges, so the palm's thickness stays out of them.
+void expectSmoothThickness(const Rig& rig) {
+    const std::vector<SkinThickness> thickness = skinPointThicknesses(rig);
+    const std::vector<SkinControlPoint>& points = rig.skin.points;
+    ASSERT_EQ(thickness.size(), points.size());
+    const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
+    std::vector<Vec3> rest;
+    for (const SkinControlPoint& p : points)
+        rest.push_back(world[size_t(p.bone)] * p.posBoneMm);
+    auto isPhalanx = [](const SkinRegion& r) {
+        return r.kind == SkinRegionKind::DistalPhalanx || r.kind == SkinRegionKind::MiddlePhalanx ||
+               r.kind == SkinRegionKind::ProximalPhalanx;
+    };
+    // The palmar values' range among the phalanges' regions [1] and the palm's [0].
+    double lo[2] = {1e9, 1e9}, hi[2] = {0, 0};
+    for (const SkinRegion& r : rig.skin.regions) {
+        lo[isPhalanx(r)] = std::min(lo[isPhalanx(r)], r.palmarThicknessMm);
+        hi[isPhalanx(r)] = std::max(hi[isPhalanx(r)], r.palmarThicknessMm);
+    }
+    const double radius = skinThicknessBlendRadiusMm();
+    size_t unchanged = 0;
+    double steepest = 0, steepestUnblended = 0;
+    for (size_t i = 0; i < points.size(); ++i) {
+        const SkinRegion& region = rig.skin.regions[points[i].region];
+        const bool phalanx = isPhalanx(region);
+        // A blend of values stays between them.
+        EXPECT_GE(thickness[i].palmarMm, lo[phalanx] - 1e-9);
+        EXPECT_LE(thickness[i].palmarMm, hi[phalanx] + 1e-9);
+        EXPECT_GT(thickness[i].palmarMm, thickness[i].dorsalMm);
+        bool alone = true; // no point of another region it blends with is near
+        for (size_t j = 0; j < points.size(); ++j) {
+            const SkinRegion& other = rig.skin.regions[points[j].region];
+            const double d = (rest[j] - rest[i]).norm();
+            if (d < radius && &other != &region && isPhalanx(other) == phalanx) alone = false;
+            if (j <= i || d > 6.0 || d < 1.0 || phalanx || isPhalanx(other)) continue;
+            steepest =
+                std::max(steepest, std::abs(thickness[j].palmarMm - thickness[i].palmarMm) / d);
+            steepestUnblended =
+                std::max(steepestUnblended,
+                         std::abs(other.palmarThicknessMm - region.palmarThicknessMm) / d);
+        }
+        if (!alone) continue;
+        ++unchanged;
+        EXPECT_NEAR(thickness[i].palmarMm, region.palmarThicknessMm, 1e-9);
+        EXPECT_NEAR(thickness[i].dorsalMm, region.dorsalThicknessMm, 1e-9);
+    }
+    std::cout << rig.source << ": " << unchanged << " of " << points.size()
+              << " points keep their region's thickness; steepest palmar step between palm points "
+                 "1-6 mm apart "
+              << steepest << " mm/mm (" << steepestUnblended << " with the regions' values)\n";
+    // 2026-12-22: built-in 49 % unchanged, steepest 0.26 mm/mm (2.50 unblended); MyoHand 64 %,
+    // 0.21 (2.47).
+    EXPECT_GT(double(unchanged), 0.4 * double(points.size()));
+    EXPECT_GT(steepestUnblended, 2.0);
+    EXPECT_LT(steepest, 0.3);
+    // A finger's proximal phalanx has the same palmar value as the middle phalanx beside it, and
+    // takes none of the metacarpals' beside it (the thumb's is next to its distal phalanx).
+    for (size_t i = 0; i < points.size(); ++i) {
+        const SkinRegion& region = rig.skin.regions[points[i].region];
+        if (region.kind == SkinRegionKind::ProximalPhalanx && region.chain > 1) {
+            EXPECT_NEAR(thickness[i].palmarMm, region.palmarThicknessMm, 1e-9) << region.name;
+        }
+    }
+}
+
+TEST(SkinRegions, PointThicknessStepsSmoothlyWhereRegionsMeetBuiltinHand) {
+    expectSmoothThickness(builtinRig());
+}
+
+TEST(SkinRegions, PointThicknessStepsSmoothlyWhereRegionsMeetMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    expectSmoothThickness(myohandSkinRig(dir));
+}
+
 // A region's weight is the sum over its points of (1 - d^2 / radius^2)^3 within each point's
 // support (skinSupportRadiusMm: R outward, up to `inward` x R below its tangent plane; on a
 // finger, group 2-5, the inward growth steps to none as the normal turns dorsal, -y in the bone

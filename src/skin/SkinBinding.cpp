@@ -101,9 +101,11 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
         if (g.squaredNorm() < 1e-12) return;
         c.region = skinRegionOf(rig, layout.regions, c.bone, g.normalized());
         const Vec3 posBone = world[size_t(c.bone)].inverse() * p;
+        // The region's own thickness: the points' blend (skinPointThicknesses) needs the points.
+        const SkinRegion& region = layout.regions[c.region];
         const PlacedSkinPoint placed = placeSkinPoint(
-            layout.regions[c.region], c.bone, posBone,
-            skinWebLengthMm(rig, layout.regions[c.region]), world, restInternal, digits);
+            region, {region.palmarThicknessMm, region.dorsalThicknessMm}, c.bone, posBone,
+            skinWebLengthMm(rig, region), world, restInternal, digits);
         c.kept = placed.kept;
         c.moved = placed.positionMm;
         c.normal = placed.normal;

@@ -47,8 +47,9 @@ double digitContactValue(const DigitBoneFields& digits, int c, const Vec3& p) {
     return 0.5 * (digits.own[size_t(c)].value(p) - other);
 }
 
-PlacedSkinPoint placeSkinPoint(const SkinRegion& region, int bone, const Vec3& posBoneMm,
-                               double webLengthMm, const std::vector<Rigid>& worldFromBone,
+PlacedSkinPoint placeSkinPoint(const SkinRegion& region, const SkinThickness& thickness, int bone,
+                               const Vec3& posBoneMm, double webLengthMm,
+                               const std::vector<Rigid>& worldFromBone,
                                const InternalField& internal, const DigitBoneFields& digits) {
     PlacedSkinPoint out;
     Vec3 q = worldFromBone[size_t(bone)] * posBoneMm, g;
@@ -66,7 +67,7 @@ PlacedSkinPoint placeSkinPoint(const SkinRegion& region, int bone, const Vec3& p
     if (g.squaredNorm() < 1e-12) return out; // nowhere near the internal structure
     const Vec3 n = g.normalized();
     const Vec3 palmar = worldFromBone[size_t(region.bone)].linear() * Vec3::UnitY();
-    double s = skinThicknessMm(region, n.dot(palmar));
+    double s = skinThicknessMm(thickness, n.dot(palmar));
     // Contact: stop at the mid-surface to the other digits (bisection on the way out).
     if (region.chain > 0 && digitContactValue(digits, region.chain, q + s * n) > 0) {
         double lo = 0, hi = s;
@@ -99,12 +100,13 @@ std::vector<PlacedSkinPoint> placeSkinPoints(const Rig& rig,
                                              const InternalField& internal,
                                              const DigitBoneFields& digits) {
     const std::vector<SkinControlPoint>& points = rig.skin.points;
+    const std::vector<SkinThickness> thickness = skinPointThicknesses(rig);
     std::vector<PlacedSkinPoint> placed(points.size());
     tbb::parallel_for(size_t(0), points.size(), [&](size_t i) {
         const SkinControlPoint& cp = points[i];
         const SkinRegion& region = rig.skin.regions[cp.region];
-        placed[i] = placeSkinPoint(region, cp.bone, cp.posBoneMm, skinWebLengthMm(rig, region),
-                                   worldFromBone, internal, digits);
+        placed[i] = placeSkinPoint(region, thickness[i], cp.bone, cp.posBoneMm,
+                                   skinWebLengthMm(rig, region), worldFromBone, internal, digits);
     });
     return placed;
 }

@@ -12,6 +12,7 @@
 #include "field/Field.h"
 #include "skeleton/Rig.h"
 #include "skin/InternalField.h"
+#include "skin/SkinRegions.h"
 
 #include <array>
 #include <vector>
@@ -45,16 +46,18 @@ struct PlacedSkinPoint {
     bool kept = false;
 };
 
-/// @brief Places every control point of rig.skin for the pose given by worldFromBone.
+/// @brief Places every control point of rig.skin for the pose given by worldFromBone, each with
+/// its skinPointThicknesses.
 std::vector<PlacedSkinPoint> placeSkinPoints(const Rig& rig,
                                              const std::vector<Rigid>& worldFromBone,
                                              const InternalField& internal,
                                              const DigitBoneFields& digits);
 
-/// @brief The same for one point fixed to `bone` at posBoneMm, owned by `region`; webLengthMm is
-/// skinWebLengthMm(rig, region).
-PlacedSkinPoint placeSkinPoint(const SkinRegion& region, int bone, const Vec3& posBoneMm,
-                               double webLengthMm, const std::vector<Rigid>& worldFromBone,
+/// @brief The same for one point fixed to `bone` at posBoneMm, owned by `region`, with the
+/// thickness `thickness` (skinPointThicknesses); webLengthMm is skinWebLengthMm(rig, region).
+PlacedSkinPoint placeSkinPoint(const SkinRegion& region, const SkinThickness& thickness, int bone,
+                               const Vec3& posBoneMm, double webLengthMm,
+                               const std::vector<Rigid>& worldFromBone,
                                const InternalField& internal, const DigitBoneFields& digits);
 
 } // namespace handvdb

@@ -1,6 +1,9 @@
 #include "skin/SkinRegions.h"
 
 #include "core/Error.h"
+#include "skeleton/Pose.h"
+
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <limits>
@@ -66,6 +69,10 @@ KindParameters parametersOf(SkinRegionKind kind) {
 // knuckle: the palmar webs reach about the middle of the phalanx. Chosen on renders of both
 // hands (0.35 left a pit between MyoHand's index and middle fingers, docs/skin.md).
 constexpr double kWebFraction = 0.5;
+
+// Control points' thicknesses are averaged over this radius (skinPointThicknesses): two spacings
+// of the palm's points.
+constexpr double kThicknessBlendRadiusMm = 10.0;
 
 bool inPalm(SkinRegionKind kind) {
     return kind == SkinRegionKind::Metacarpal || kind == SkinRegionKind::Thenar ||
@@ -146,9 +153,42 @@ double skinPalmarShare(double palmarCosine) {
     return smoothStep((palmarCosine + 0.35) / 0.7);
 }
 
-double skinThicknessMm(const SkinRegion& region, double palmarCosine) {
+double skinThicknessMm(const SkinThickness& thickness, double palmarCosine) {
     const double w = skinPalmarShare(palmarCosine);
-    return region.dorsalThicknessMm + w * (region.palmarThicknessMm - region.dorsalThicknessMm);
+    return thickness.dorsalMm + w * (thickness.palmarMm - thickness.dorsalMm);
+}
+
+double skinThicknessMm(const SkinRegion& region, double palmarCosine) {
+    return skinThicknessMm(SkinThickness{region.palmarThicknessMm, region.dorsalThicknessMm},
+                           palmarCosine);
+}
+
+double skinThicknessBlendRadiusMm() { return kThicknessBlendRadiusMm; }
+
+std::vector<SkinThickness> skinPointThicknesses(const Rig& rig) {
+    const std::vector<SkinControlPoint>& points = rig.skin.points;
+    const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
+    std::vector<Vec3> rest(points.size());
+    for (size_t i = 0; i < points.size(); ++i)
+        rest[i] = world.at(size_t(points[i].bone)) * points[i].posBoneMm;
+    const double r2 = kThicknessBlendRadiusMm * kThicknessBlendRadiusMm;
+    std::vector<SkinThickness> out(points.size());
+    tbb::parallel_for(size_t(0), points.size(), [&](size_t i) {
+        double sw = 0, palmar = 0, dorsal = 0;
+        const bool palm = inPalm(rig.skin.regions.at(points[i].region).kind);
+        for (size_t j = 0; j < points.size(); ++j) {
+            const double d2 = (rest[j] - rest[i]).squaredNorm();
+            if (d2 >= r2) continue;
+            const SkinRegion& region = rig.skin.regions.at(points[j].region);
+            if (inPalm(region.kind) != palm) continue;
+            const double t = 1.0 - d2 / r2, w = t * t * t;
+            sw += w;
+            palmar += w * region.palmarThicknessMm;
+            dorsal += w * region.dorsalThicknessMm;
+        }
+        out[i] = {palmar / sw, dorsal / sw}; // sw >= 1: the point itself
+    });
+    return out;
 }
 
 bool skinRegionsAdjacent(const Rig& rig, const SkinRegion& a, const SkinRegion& b) {

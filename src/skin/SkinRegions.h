@@ -26,10 +26,32 @@ uint32_t skinRegionOf(const Rig& rig, const std::vector<SkinRegion>& regions, in
 /// sides of the bone (cosine -0.35 .. 0.35).
 double skinPalmarShare(double palmarCosine);
 
-/// @brief Requested skin thickness (mm) in a region for a point whose outward normal makes
-/// cosine palmarCosine with the region bone's palmar axis: the dorsal value stepping to the
-/// palmar one by skinPalmarShare.
+/// @brief Soft tissue thickness (mm) requested at a control point, palmar and dorsal.
+struct SkinThickness {
+    double palmarMm = 0, dorsalMm = 0;
+};
+
+/// @brief Requested skin thickness (mm) for a point whose outward normal makes cosine
+/// palmarCosine with its region bone's palmar axis: the dorsal value stepping to the palmar one
+/// by skinPalmarShare.
+double skinThicknessMm(const SkinThickness& thickness, double palmarCosine);
+/// @brief The same with the region's own values (SkinRegion::palmarThicknessMm, dorsal...).
 double skinThicknessMm(const SkinRegion& region, double palmarCosine);
+
+/// @brief Radius (mm) over which the control points' thicknesses are averaged
+/// (skinPointThicknesses).
+double skinThicknessBlendRadiusMm();
+
+/// @brief Each control point's thickness (one per rig.skin.points): its region's values averaged
+/// with those of the points within skinThicknessBlendRadiusMm of it in the rest pose (points on
+/// the internal structure, world mm; weights (1 - d^2 / R^2)^3), the palm's (metacarpals,
+/// eminences, wrist) among themselves and the phalanges' among themselves. A region's value
+/// holds inside it; where regions meet, the thickness steps across about twice the radius
+/// instead of at the border (palmar 5.5 mm on the palm beside 3.0 mm on the thenar: the points
+/// made a 2.5 mm step that the blend turned into a wall with pits along the border). Between
+/// the palm and the fingers the step stays: blended there, the fingers' bases took the palm's
+/// thickness and the webs' palmar profiles got sharper (docs/skin.md, Thickness).
+std::vector<SkinThickness> skinPointThicknesses(const Rig& rig);
 
 /// @brief Whether two regions share a border (their HRBFs then interpolate each other's control
 /// points near it): one's bone is the other's parent, or both lie in the palm or the wrist.
