@@ -289,7 +289,7 @@ TEST(SkinRegionField, WeightIsTheSumOfThePointsSupports) {
                     const double depth = -d.dot(normals[k]);
                     const double t = std::clamp((through[k] - depth) / 2.0, 0.0, 1.0);
                     faded += x > 0 && t < 1;
-                    if (x > 0) expected += x * x * x * t * t * (3.0 - 2.0 * t);
+                    if (x > 0) expected += x * x * x * smoothStep(t);
                 }
                 const double w = field.weight(pWorld, inward);
                 ASSERT_NEAR(w, expected, 1e-12 * (1.0 + expected))
@@ -549,7 +549,8 @@ TEST(Skin, OneClosedSurfaceWithoutHandlesInTheRestPoseMyoHand) {
 // turn between two steps; the mean over the nine lines. Until the fingers could pass the
 // mid-surface in the palmar web (kWebOverlapMm, 2026-12-21) each finger's skin ended in a flat
 // contact face there whose edge met the palm's web surface in a V-shaped crease: built-in mean
-// 39.8 degrees (ring-little 71-82), MyoHand 34.7; since then 11.2 and 29.1.
+// 39.8 degrees (ring-little 71-82), MyoHand 34.7; since then 11.2 and 29.1, and 12.1 and 29.3
+// since the control points' thicknesses are averaged (2026-12-22).
 struct WebGrooves {
     double meanMm = 0, deepestMm = -1e9;
     double palmarTurnMeanDeg = 0;
