@@ -371,6 +371,39 @@ TEST(SkinRegionField, ThroughDepthIsPastTheFarSideOfTheOrgansBelow) {
     EXPECT_NEAR(skinThroughDepthMm(*internal, point, normal, 30.0, 40.0), 30.0, 1e-12);
 }
 
+// A blend group's points are one-sided past their edge, not among them nor in a gap between
+// them (skinOneSidedness, which fades a digit's skin onto the palm's where its points end): a
+// flat sheet of points 4 mm apart on z = 0, normals +z, ending at x = 0, with a hole of five
+// points around (-20, 0). The fade is none below 0.35 and full from 0.65 (SkinPrimitive).
+TEST(SkinOneSidedness, ZeroAmongPointsAndInGapsRisingPastTheirEdge) {
+    std::vector<Vec3> points, normals;
+    for (double x = -48; x <= 0; x += 4)
+        for (double y = -48; y <= 48; y += 4) {
+            if ((Vec3(x, y, 0) - Vec3(-20, 0, 0)).norm() < 4.5) continue;
+            points.emplace_back(x, y, 0);
+            normals.push_back(Vec3::UnitZ());
+        }
+    const double radius = 8.0; // a finger's weight radius
+    const SkinRegionField field(nullptr, points, normals, Rigid::Identity(), radius, 3);
+    auto oneSided = [&](const Vec3& p) {
+        SkinRegionField::NeighbourMoments m;
+        field.addNeighbourMoments(p, m);
+        return skinOneSidedness(m, field.neighbourRadiusMm());
+    };
+    EXPECT_LT(oneSided(Vec3(-32, 8, 0)), 0.02);    // at a point among the points
+    EXPECT_LT(oneSided(Vec3(-30, 2, 1.5)), 0.1);   // between them, above the sheet
+    EXPECT_LT(oneSided(Vec3(-20, 0, 0)), 0.02);    // in the middle of the hole
+    EXPECT_LT(oneSided(Vec3(0, 8, 0)), 0.35);      // on the edge: no fade yet
+    EXPECT_GT(oneSided(Vec3(radius, 8, 0)), 0.65); // where the weight ends: full fade
+    double previous = 0;
+    for (double x = 0; x < field.neighbourRadiusMm(); x += 0.5) { // rising past the edge
+        const double u = oneSided(Vec3(x, 6, 0));
+        EXPECT_GT(u, previous) << x;
+        previous = u;
+    }
+    EXPECT_EQ(oneSided(Vec3(30, 0, 0)), 1.0); // no point within reach
+}
+
 TEST(SkinLayout, RigFileRoundTripAndErrors) {
     const Rig& rig = builtinRig();
     const std::string dir = test::scratchDir("skin_rig");
@@ -551,6 +584,20 @@ TEST(Skin, OneClosedSurfaceWithoutHandlesInTheRestPoseMyoHand) {
 // contact face there whose edge met the palm's web surface in a V-shaped crease: built-in mean
 // 39.8 degrees (ring-little 71-82), MyoHand 34.7; since then 11.2 and 29.1, and 12.1 and 29.3
 // since the control points' thicknesses are averaged (2026-12-22).
+// Distance (mm) from p (inside the skin) along the unit d to the skin's first crossing: 0.1 mm
+// steps (the skin between close fingers is thin), then bisection.
+double skinHeightMm(const OrganField& skin, const Vec3& p, const Vec3& d) {
+    double lo = 0;
+    while (lo < 40 && skin.value(p + (lo + 0.1) * d) <= 0)
+        lo += 0.1;
+    double hi = lo + 0.1;
+    for (int it = 0; it < 12; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (skin.value(p + mid * d) <= 0 ? lo : hi) = mid;
+    }
+    return lo;
+}
+
 struct WebGrooves {
     double meanMm = 0, deepestMm = -1e9;
     double palmarTurnMeanDeg = 0;
@@ -559,19 +606,7 @@ WebGrooves webGrooves(const Rig& rig) {
     const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
     const auto internal = skinInternalField(rig, world, 4.0);
     const OrganField skin = skinField(rig, world, internal, internal->organs().front(), 4.0);
-    // Distance (mm) from p along the unit d to the skin's first crossing: 0.1 mm steps (the skin
-    // between close fingers is thin), then bisection.
-    auto height = [&](const Vec3& p, const Vec3& d) {
-        double lo = 0;
-        while (lo < 40 && skin.value(p + (lo + 0.1) * d) <= 0)
-            lo += 0.1;
-        double hi = lo + 0.1;
-        for (int it = 0; it < 12; ++it) {
-            const double mid = 0.5 * (lo + hi);
-            (skin.value(p + mid * d) <= 0 ? lo : hi) = mid;
-        }
-        return lo;
-    };
+    auto height = [&](const Vec3& p, const Vec3& d) { return skinHeightMm(skin, p, d); };
     WebGrooves out;
     int count = 0, lines = 0;
     const char* fingers[] = {"2proxph", "3proxph", "4proxph", "5proxph"};
@@ -630,6 +665,59 @@ TEST(Skin, WebsBridgeTheFingersBases) {
     std::cout << "MyoHand: web grooves mean " << myohand.meanMm << " mm, deepest "
               << myohand.deepestMm << " mm; palmar profile's sharpest turn, mean "
               << myohand.palmarTurnMeanDeg << " degrees\n";
+}
+
+// A digit's skin is its own at its control points: the edge fade, which pulls it onto the
+// palm's where its points end, is 1 at every own point of every digit group (rest pose).
+void expectNoEdgeFadeAtOwnPoints(const Rig& rig, const std::string& what) {
+    const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
+    const auto internal = skinInternalField(rig, world, 4.0);
+    const OrganField skin = skinField(rig, world, internal, internal->organs().front(), 4.0);
+    const auto* primitive = dynamic_cast<const SkinPrimitive*>(skin.primitives().front().get());
+    ASSERT_TRUE(primitive);
+    size_t points = 0, faded = 0;
+    for (const SkinRegionField& region : primitive->regions())
+        if (region.group() > 0)
+            for (const Vec3& x : region.ownPointsWorld()) {
+                ++points;
+                faded += primitive->edgeFade(region.group(), x) < 0.999;
+            }
+    EXPECT_GT(points, 500u) << what;
+    EXPECT_EQ(faded, 0u) << what << ": of " << points << " digit points";
+}
+
+TEST(Skin, DigitEdgeFadeLeavesTheDigitsOwnPoints) {
+    expectNoEdgeFadeAtOwnPoints(builtinRig(), "built-in");
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    expectNoEdgeFadeAtOwnPoints(myohandSkinRig(dir), "MyoHand");
+}
+
+// Where a digit's points end over the palm its skin fades onto the palm's instead of ending in
+// a cliff: MyoHand's middle finger wraps its extensor tendon in a ridge about 3.5 mm high that
+// ends about 7 mm proximal of the knuckle. Along four lines over the ridge's crest (x = 21-24 mm,
+// y = -328 .. -315 mm, heights from z = 40 mm up) the steepest slope between 0.25 mm steps was
+// 1.14 before the fade (the group's weight ran out within 0.7 mm) and is 0.41.
+TEST(Skin, DigitSkinEndsOverThePalmWithoutACliffMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    const Rig& rig = myohandSkinRig(dir);
+    const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
+    const auto internal = skinInternalField(rig, world, 4.0);
+    const OrganField skin = skinField(rig, world, internal, internal->organs().front(), 4.0);
+    double steepest = 0, highest = 0;
+    for (double x = 21; x <= 24; x += 1) {
+        double previous = skinHeightMm(skin, Vec3(x, -328, 40), Vec3::UnitZ());
+        for (double y = -327.75; y <= -315; y += 0.25) {
+            const double h = skinHeightMm(skin, Vec3(x, y, 40), Vec3::UnitZ());
+            steepest = std::max(steepest, std::abs(h - previous) / 0.25);
+            highest = std::max(highest, h);
+            previous = h;
+        }
+    }
+    EXPECT_GT(highest, 5.0); // the lines run over the skin, not through a gap
+    EXPECT_LT(steepest, 0.6);
+    std::cout << "MyoHand middle finger's extensor ridge end: steepest slope " << steepest << "\n";
 }
 
 // Index and middle fingers pressed together: their control points stop at the mid-surface

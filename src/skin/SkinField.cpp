@@ -80,6 +80,25 @@ constexpr double kPassThroughDigitClearanceMm = 2.0;
 // the point's own group shows. Deeper than this a point lies under the other group proper (a
 // fingertip on the palm in a fist).
 constexpr double kCoverMaxMm = 2.0;
+// A digit's group ends over the palm by fading onto the palm's surface (SkinPrimitive::value).
+// Without it the group kept its own surface until its weight met eps, then fell to the fallback
+// within about 0.7 mm: where a finger's skin stood proud of the palm's it ended in a cliff (the
+// extensor ridge over MyoHand's middle metacarpal, ~1 mm; the built-in thenar at the wrist).
+// The weight alone does not tell an edge from a gap between points (fading by it dented
+// MyoHand's ring knuckle), so the fade also needs the points to be one-sided: the tangential
+// offset of their centroid from p, within and over kEdgeNeighbourScale R (skinOneSidedness), is
+// 0 among them and in gaps, about 0.3 on their edge and above 0.65 where the weight ends; the
+// fade runs from kEdgeFadeLo to kEdgeFadeHi of it, and from weight kEdgeFadeWeight down to 0.
+// (Gathered within R, the irregular edge of the ring finger's points at MyoHand's knuckle showed
+// as a dimple.) Only where the palm lies inside the digit by less than kEdgeFadeFullMm (in full)
+// to + kEdgeFadeSpanMm (none): deeper, the digit borders a cleft between fingers, and pulling it
+// in there opened the cleft. Measured in docs/skin.md ("Where a digit's points end").
+constexpr double kEdgeNeighbourScale = 1.5;
+constexpr double kEdgeFadeLo = 0.35;
+constexpr double kEdgeFadeHi = 0.65;
+constexpr double kEdgeFadeWeight = 0.5;
+constexpr double kEdgeFadeFullMm = 1.0;
+constexpr double kEdgeFadeSpanMm = 1.5;
 // Regions with fewer exposed fit points than this are left to their neighbours this frame.
 constexpr size_t kMinFitPoints = 12;
 // The skin approximates its points rather than interpolating them (Hrbf::fit's smoothing, in
@@ -256,6 +275,41 @@ double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
 #endif
 }
 
+void SkinRegionField::addNeighbourMoments(const Vec3& pWorld, NeighbourMoments& moments) const {
+    const Vec3 q = regionFromWorld_ * pWorld;
+    const double r2 = neighbourRadiusMm() * neighbourRadiusMm();
+    const Vec3 outside = (ownBox_.lo - q).cwiseMax(q - ownBox_.hi).cwiseMax(0.0);
+    if (outside.squaredNorm() >= r2) return;
+    Vec3 offset = Vec3::Zero(), normal = Vec3::Zero();
+    double sum = 0;
+    for (size_t k = 0; k < own_.size(); ++k) {
+        const Vec3 d = own_[k] - q;
+        const double x = 1.0 - d.squaredNorm() / r2;
+        if (x <= 0) continue;
+        const double w = x * x * x;
+        sum += w;
+        offset += w * d;
+        normal += w * ownNormals_[k];
+    }
+    const Eigen::Matrix3d worldFromRegion = regionFromWorld_.linear().transpose();
+    moments.weight += sum;
+    moments.offset += worldFromRegion * offset;
+    moments.normal += worldFromRegion * normal;
+}
+
+std::vector<Vec3> SkinRegionField::ownPointsWorld() const {
+    const Rigid worldFromRegion = regionFromWorld_.inverse();
+    std::vector<Vec3> out;
+    out.reserve(own_.size());
+    for (const Vec3& p : own_)
+        out.push_back(worldFromRegion * p);
+    return out;
+}
+
+double SkinRegionField::neighbourRadiusMm() const {
+    return kEdgeNeighbourScale * radiusMm_;
+}
+
 double SkinRegionField::webOverlapMm(const Vec3& pRegion) const {
     if (webLengthMm_ <= 0) return 0.0;
     const double pastWeb =
@@ -287,6 +341,28 @@ SkinPrimitive::SkinPrimitive(std::vector<SkinRegionField> regions,
         throw Error("SkinPrimitive: the internal structure's first organ must be the bones, one "
                     "primitive per rig bone, without blending");
     bounds_ = internal_->bounds().dilated(maxReachMm_ + marginMm);
+}
+
+double skinOneSidedness(const SkinRegionField::NeighbourMoments& moments, double radiusMm) {
+    if (!(moments.weight > 0)) return 1.0;
+    const Vec3 offset = moments.offset / moments.weight;
+    const double nn = moments.normal.norm();
+    const Vec3 n = nn > 1e-12 ? Vec3(moments.normal / nn) : Vec3::Zero();
+    return (offset - offset.dot(n) * n).norm() / radiusMm;
+}
+
+double SkinPrimitive::edgeFade(int group, const Vec3& p) const {
+    SkinRegionField::NeighbourMoments m;
+    double radius = 0;
+    for (const SkinRegionField& region : regions_)
+        if (region.group() == group && region.bounds().contains(p)) {
+            region.addNeighbourMoments(p, m);
+            radius = std::max(radius, region.neighbourRadiusMm());
+        }
+    // No point within reach: past the points' edge (where the offset tends to the radius) or
+    // inside the hand.
+    const double oneSided = radius > 0 ? skinOneSidedness(m, radius) : 1.0;
+    return 1.0 - smoothStep((oneSided - kEdgeFadeLo) / (kEdgeFadeHi - kEdgeFadeLo));
 }
 
 SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
@@ -329,6 +405,7 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
     }
     for (int g = 0; g < kGroups; ++g) {
         b.weighted[g] = sw[g] > 0;
+        b.weight[g] = sw[g];
         b.group[g] = (swf[g] + kFallbackWeight * fallback) / (sw[g] + kFallbackWeight);
         // The correction fades with the group's weight as the blend does toward the fallback,
         // so that the group's value stays continuous where its weight ends.
@@ -352,6 +429,21 @@ double SkinPrimitive::value(const Vec3& p) const {
     if (b.inner - maxReachMm_ > 0) return b.inner - maxReachMm_;
     for (int g = 0; g < kGroups; ++g)
         if (b.weighted[g]) b.group[g] -= b.correctionScale[g] * passThrough_[size_t(g)].value(p);
+    // Where a digit's points end over the palm, its skin fades onto the palm's lying up to
+    // 2.5 mm inside it; only where the digit's weight is small (below kEdgeFadeWeight) and its
+    // points one-sided (edgeFade). Never outward: the digit is only pulled in toward the palm.
+    if (b.weighted[0])
+        for (int g = 1; g < kGroups; ++g) {
+            const double above = b.group[0] - b.group[g];
+            if (!b.weighted[g] || b.weight[g] >= kEdgeFadeWeight || above <= 0 ||
+                above >= kEdgeFadeFullMm + kEdgeFadeSpanMm)
+                continue;
+            const double pull = b.correctionScale[0] *
+                                (1.0 - smoothStep(b.weight[g] / kEdgeFadeWeight)) *
+                                (1.0 - edgeFade(g, p));
+            b.group[g] +=
+                pull * above * (1.0 - smoothStep((above - kEdgeFadeFullMm) / kEdgeFadeSpanMm));
+        }
     // The digits' groups are joined by a smooth union, the palm by a plain one.
     double digitsValue = OrganField::kFarOutside;
     for (int g = 1; g < kGroups; ++g)

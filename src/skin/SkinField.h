@@ -70,6 +70,19 @@ class SkinRegionField {
     /// bone's axis within the web's length, fading to 0 over the next 0.6 of that length and
     /// from 3 mm palmar to 1 mm dorsal of the axis; 0 without a web.
     double webOverlapMm(const Vec3& pRegion) const;
+    /// Sums over the own points c within r = neighbourRadiusMm() of p (world mm) of
+    /// w_c = (1 - |c - p|^2 / r^2)^3, w_c (c - p) and w_c n_c (world frame), added to `moments`:
+    /// the input of skinOneSidedness (SkinPrimitive's edge fade).
+    struct NeighbourMoments {
+        double weight = 0;
+        Vec3 offset = Vec3::Zero(), normal = Vec3::Zero();
+    };
+    void addNeighbourMoments(const Vec3& pWorld, NeighbourMoments& moments) const;
+    /// 1.5 x the weight radius (mm): wide enough that the irregular edge of a group's points does
+    /// not show as dimples in its fade.
+    double neighbourRadiusMm() const;
+    /// The region's own control points in the world (mm).
+    std::vector<Vec3> ownPointsWorld() const;
     /// The blend group (skinBlendGroup): the digit, the thumb's metacarpal included; 0 for the
     /// palm and wrist.
     int group() const { return group_; }
@@ -94,19 +107,30 @@ class SkinRegionField {
     int group_;
 };
 
+/// @brief How one-sided control points are around a point, from their NeighbourMoments there
+/// (summed over a blend group's regions) and the radius they were gathered over (mm): the part of
+/// their weighted centroid's offset tangential to their weighted mean normal, over the radius.
+/// About 0 among evenly spread points and at the middle of a gap between them, about 0.3 on a
+/// straight edge of them, tending to 1 past it; 1 with no point.
+double skinOneSidedness(const SkinRegionField::NeighbourMoments& moments, double radiusMm);
+
 /// @brief The whole skin as one primitive. Regions are joined in blend groups (skinBlendGroup:
 /// each digit's phalanges, the thumb's with its metacarpal; the palm: metacarpals 2-5, the
 /// hypothenar and the wrist) by a partition of unity, and the groups by a union, smooth between
 /// two digits (smoothMinimum, radius 2 mm: touching fingers leave no sub-voxel cleft):
 ///
 ///     group_g(p) = (W_g f_g + eps F) / (W_g + eps) - W_g / (W_g + eps) c_g(p)
+///     digit g:   group_g += e_g s(a) a,  a = group_0 - group_g > 0
 ///     digits(p)  = smooth minimum of group_1 .. group_5 (those whose weight reaches p)
 ///     value(p)   = min( max( min(group_0, digits), I - maxReachMm ), I - minThicknessMm )
 ///
 /// with W_g f_g = sum over the group's regions r of w_r f_r, W_g = sum of w_r, F = I(p) -
 /// minThicknessMm, and c_g the group's SkinPassThrough, which moves the group's blend onto the
 /// group's control points (faded with the weight, so that the value stays continuous), and
-/// under the other groups' points it covers by less than 2 mm (skinField).
+/// under the other groups' points it covers by less than 2 mm (skinField). Where a digit's
+/// points end over the palm (e_g = palm's share x (1 - smoothStep(W_g / 0.5)) x (1 -
+/// edgeFade)), the digit is pulled onto the palm's surface when that lies inside it by less than
+/// 2.5 mm (s(a) = 1 up to 1 mm, 0 from 2.5 mm), so that it ends without a cliff.
 /// I is the internal structure's function, evaluated once per point together with the bones'
 /// minimum per digit, from which the digit groups' contact values follow. Inside a group the
 /// regions blend without creases; where every weight fades, the group falls back to the internal
@@ -126,8 +150,9 @@ class SkinPrimitive : public FieldPrimitive {
     bool appendChangedBounds(const FieldPrimitive& earlier, std::vector<Aabb>& out) const override;
     /// Blend groups: 0 the palm, 1-5 the digits.
     static constexpr int kGroups = 6;
-    /// Every group's blended value at p (world mm), its correction subtracted; kFarOutside for
-    /// a group none of whose regions weighs p.
+    /// Every group's blended value at p (world mm), its correction subtracted, before the
+    /// digits' edge fade (which is 1 at their own points); kFarOutside for a group none of whose
+    /// regions weighs p.
     std::array<double, kGroups> groupValues(const Vec3& pWorld) const;
     /// The correction subtracted from group `group`'s blend before the union (SkinPassThrough):
     /// made from groupValues at the group's control points, so set it after construction.
@@ -135,11 +160,19 @@ class SkinPrimitive : public FieldPrimitive {
         passThrough_.at(size_t(group)) = std::move(passThrough);
     }
 
+    /// The regions, in the rig's order.
+    const std::vector<SkinRegionField>& regions() const { return regions_; }
+    /// 1 among a digit group's points (1-5) and in gaps between them, fading to 0 where they
+    /// end (p world mm): by skinOneSidedness of the group's points within neighbourRadiusMm,
+    /// from 0.35 (1) to 0.65 (0); 0 with no point within reach.
+    double edgeFade(int group, const Vec3& pWorld) const;
+
   private:
     struct Blend {
         double inner = 0;           ///< the internal structure's value
         double group[kGroups] = {}; ///< each group's blend, uncorrected
         bool weighted[kGroups] = {};
+        double weight[kGroups] = {};          ///< each group's weight sum
         double correctionScale[kGroups] = {}; ///< w / (w + eps): the correction's share
     };
     Blend blend(const Vec3& pWorld) const;
