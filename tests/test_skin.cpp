@@ -21,6 +21,7 @@
 #include <gtest/gtest.h>
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/LevelSetFilter.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 
 #include <iostream>
@@ -542,6 +543,20 @@ TEST(Skin, ThicknessAtControlPointsMyoHand) {
     expectThickness(myohandSkinRig(dir), 1.0, "MyoHand");
 }
 
+// The skin's Euler characteristic by OpenVDB's LevelSetMeasure (the curvature integral over the
+// narrow band), on a copy smoothed by 20 steps of mean-curvature flow (LevelSetFilter): on the
+// grid itself the integral does not resolve the skin's voxel-sharp creases (webs, clefts) and
+// reads 7-8 built-in and 37 MyoHand at 1 mm, 12 and 45 at 0.5 mm, where the marching-tetrahedra
+// mesh counts exactly 2. Smoothed by 15-40 steps it reads 2 at rest on both hands (1 and 1.5 mm)
+// and 0 in the built-in pinch, which has one handle (below).
+int smoothedLevelSetEuler(const openvdb::FloatGrid& skin) {
+    openvdb::FloatGrid::Ptr copy = skin.deepCopy();
+    openvdb::tools::LevelSetFilter<openvdb::FloatGrid> filter(*copy);
+    for (int step = 0; step < 20; ++step)
+        filter.meanCurvature();
+    return openvdb::tools::levelSetEulerCharacteristic(*copy);
+}
+
 // One closed surface in the rest pose, a sphere topologically: Euler characteristic 2, no
 // handle (docs/skin.md tells where the handles were and how they were found).
 void expectSphereInTheRestPose(const Rig& rig, double voxelMm, const std::string& what) {
@@ -552,11 +567,14 @@ void expectSphereInTheRestPose(const Rig& rig, double voxelMm, const std::string
     const auto skin = gridNamed(frame, "skin");
     ASSERT_TRUE(skin);
     const long long euler = expectOneClosedSkin(*skin, what);
-    // Counted on the marching-tetrahedra mesh (V - E + F, exact); LevelSetMeasure's curvature
-    // integral is printed beside it (docs/skin.md: it does not resolve the skin's creases).
+    // Counted on the marching-tetrahedra mesh (V - E + F, exact), and by LevelSetMeasure on the
+    // smoothed grid (the measure).
     EXPECT_EQ(euler, 2) << what;
-    std::cout << what << ": skin mesh Euler characteristic " << euler << " (LevelSetMeasure "
-              << openvdb::tools::levelSetEulerCharacteristic(*skin) << ")\n";
+    const int measured = smoothedLevelSetEuler(*skin);
+    EXPECT_EQ(measured, 2) << what;
+    std::cout << what << ": skin mesh Euler characteristic " << euler << ", LevelSetMeasure "
+              << measured << " after 20 mean-curvature steps ("
+              << openvdb::tools::levelSetEulerCharacteristic(*skin) << " on the grid itself)\n";
 }
 
 TEST(Skin, OneClosedSurfaceWithoutHandlesInTheRestPose) {
@@ -585,6 +603,20 @@ TEST(Skin, OneClosedSurfaceWithoutHandlesInTheRestPoseMyoHand) {
 // contact face there whose edge met the palm's web surface in a V-shaped crease: built-in mean
 // 39.8 degrees (ring-little 71-82), MyoHand 34.7; since then 11.2 and 29.1, and 12.1 and 29.3
 // since the control points' thicknesses are averaged (2026-12-22).
+// The smoothed LevelSetMeasure sees a handle: in the built-in pinch the thumb and index
+// fingertips touch in a ring, and both counts read 0.
+TEST(Skin, LevelSetMeasureSeesThePinchsHandle) {
+    if (test::sanitizedRun()) GTEST_SKIP() << "Release suite only (a 1 mm pinch frame)";
+    const Rig& rig = builtinRig();
+    FrameOptions options;
+    options.voxelSizeMm = 1.0;
+    const FrameResult frame = sampleFrame(rig, animationPose(rig, "pinch", -1), options);
+    const auto skin = gridNamed(frame, "skin");
+    ASSERT_TRUE(skin);
+    EXPECT_EQ(expectOneClosedSkin(*skin, "pinch"), 0);
+    EXPECT_EQ(smoothedLevelSetEuler(*skin), 0);
+}
+
 // Distance (mm) from p (inside the skin) along the unit d to the skin's first crossing: 0.1 mm
 // steps (the skin between close fingers is thin), then bisection.
 double skinHeightMm(const OrganField& skin, const Vec3& p, const Vec3& d) {
