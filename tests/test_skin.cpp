@@ -546,9 +546,10 @@ TEST(Skin, ThicknessAtControlPointsMyoHand) {
 // The skin's Euler characteristic by OpenVDB's LevelSetMeasure (the curvature integral over the
 // narrow band), on a copy smoothed by 20 steps of mean-curvature flow (LevelSetFilter): on the
 // grid itself the integral does not resolve the skin's voxel-sharp creases (webs, clefts) and
-// reads 7-8 built-in and 37 MyoHand at 1 mm, 12 and 45 at 0.5 mm, where the marching-tetrahedra
-// mesh counts exactly 2. Smoothed by 15-40 steps it reads 2 at rest on both hands (1 and 1.5 mm)
-// and 0 in the built-in pinch, which has one handle (below).
+// reads 7 built-in and 37 MyoHand at 1 mm, 12 and 45 at 0.5 mm, where the marching-tetrahedra
+// mesh counts exactly 2. Smoothed by 15-40 steps it reads 2 at rest on both hands at 1 mm and on
+// the built-in hand at 1.5 mm (the sanitized suite's), and 0 in the built-in pinch, which has one
+// handle (below).
 int smoothedLevelSetEuler(const openvdb::FloatGrid& skin) {
     openvdb::FloatGrid::Ptr copy = skin.deepCopy();
     openvdb::tools::LevelSetFilter<openvdb::FloatGrid> filter(*copy);
