@@ -92,7 +92,7 @@ constexpr double kCoverMaxMm = 2.0;
 // (Gathered within R, the irregular edge of the ring finger's points at MyoHand's knuckle showed
 // as a dimple.) Only where the palm lies inside the digit by less than kEdgeFadeFullMm (in full)
 // to + kEdgeFadeSpanMm (none): deeper, the digit borders a cleft between fingers, and pulling it
-// in there opened the cleft. Measured in docs/skin.md ("Where a digit's points end").
+// in there opened the cleft. Measured in docs/skin.md ("Where a digit's points end over the palm").
 constexpr double kEdgeNeighbourScale = 1.5;
 constexpr double kEdgeFadeLo = 0.35;
 constexpr double kEdgeFadeHi = 0.65;
@@ -359,9 +359,9 @@ double SkinPrimitive::edgeFade(int group, const Vec3& p) const {
             region.addNeighbourMoments(p, m);
             radius = std::max(radius, region.neighbourRadiusMm());
         }
-    // No point within reach: past the points' edge (where the offset tends to the radius) or
-    // inside the hand.
-    const double oneSided = radius > 0 ? skinOneSidedness(m, radius) : 1.0;
+    // No point within reach (skinOneSidedness 1): past the points' edge, where the offset tends
+    // to the radius, or inside the hand.
+    const double oneSided = skinOneSidedness(m, radius);
     return 1.0 - smoothStep((oneSided - kEdgeFadeLo) / (kEdgeFadeHi - kEdgeFadeLo));
 }
 
@@ -404,7 +404,6 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
         swf[g] += w * region.value(p, g > 0 ? contact(g) : 0.0);
     }
     for (int g = 0; g < kGroups; ++g) {
-        b.weighted[g] = sw[g] > 0;
         b.weight[g] = sw[g];
         b.group[g] = (swf[g] + kFallbackWeight * fallback) / (sw[g] + kFallbackWeight);
         // The correction fades with the group's weight as the blend does toward the fallback,
@@ -419,7 +418,7 @@ std::array<double, SkinPrimitive::kGroups> SkinPrimitive::groupValues(const Vec3
     std::array<double, kGroups> values;
     for (int g = 0; g < kGroups; ++g)
         values[size_t(g)] =
-            b.weighted[g] ? b.group[g] - b.correctionScale[g] * passThrough_[size_t(g)].value(p)
+            b.weighted(g) ? b.group[g] - b.correctionScale[g] * passThrough_[size_t(g)].value(p)
                           : OrganField::kFarOutside;
     return values;
 }
@@ -428,14 +427,14 @@ double SkinPrimitive::value(const Vec3& p) const {
     Blend b = blend(p);
     if (b.inner - maxReachMm_ > 0) return b.inner - maxReachMm_;
     for (int g = 0; g < kGroups; ++g)
-        if (b.weighted[g]) b.group[g] -= b.correctionScale[g] * passThrough_[size_t(g)].value(p);
+        if (b.weighted(g)) b.group[g] -= b.correctionScale[g] * passThrough_[size_t(g)].value(p);
     // Where a digit's points end over the palm, its skin fades onto the palm's lying up to
     // 2.5 mm inside it; only where the digit's weight is small (below kEdgeFadeWeight) and its
     // points one-sided (edgeFade). Never outward: the digit is only pulled in toward the palm.
-    if (b.weighted[0])
+    if (b.weighted(0))
         for (int g = 1; g < kGroups; ++g) {
             const double above = b.group[0] - b.group[g];
-            if (!b.weighted[g] || b.weight[g] >= kEdgeFadeWeight || above <= 0 ||
+            if (!b.weighted(g) || b.weight[g] >= kEdgeFadeWeight || above <= 0 ||
                 above >= kEdgeFadeFullMm + kEdgeFadeSpanMm)
                 continue;
             const double pull = b.correctionScale[0] *
@@ -447,11 +446,11 @@ double SkinPrimitive::value(const Vec3& p) const {
     // The digits' groups are joined by a smooth union, the palm by a plain one.
     double digitsValue = OrganField::kFarOutside;
     for (int g = 1; g < kGroups; ++g)
-        if (b.weighted[g])
+        if (b.weighted(g))
             digitsValue = digitsValue >= OrganField::kFarOutside
                               ? b.group[g]
                               : smoothMinimum(digitsValue, b.group[g], kDigitUnionBlendMm);
-    double v = b.weighted[0] ? std::min(b.group[0], digitsValue) : digitsValue;
+    double v = b.weighted(0) ? std::min(b.group[0], digitsValue) : digitsValue;
     if (v >= OrganField::kFarOutside) v = b.inner - minThicknessMm_;
     v = std::max(v, b.inner - maxReachMm_);
     return std::min(v, b.inner - minThicknessMm_);

@@ -169,10 +169,10 @@ class SkinPrimitive : public FieldPrimitive {
 
   private:
     struct Blend {
-        double inner = 0;           ///< the internal structure's value
-        double group[kGroups] = {}; ///< each group's blend, uncorrected
-        bool weighted[kGroups] = {};
-        double weight[kGroups] = {};          ///< each group's weight sum
+        double inner = 0;            ///< the internal structure's value
+        double group[kGroups] = {};  ///< each group's blend, uncorrected
+        double weight[kGroups] = {}; ///< each group's weight sum
+        bool weighted(int g) const { return weight[g] > 0; }
         double correctionScale[kGroups] = {}; ///< w / (w + eps): the correction's share
     };
     Blend blend(const Vec3& pWorld) const;
