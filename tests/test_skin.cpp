@@ -727,6 +727,28 @@ TEST(Skin, DigitEdgeFadeLeavesTheDigitsOwnPoints) {
     expectNoEdgeFadeAtOwnPoints(myohandSkinRig(dir), "MyoHand");
 }
 
+// The skin's height (skinHeightMm from each line's points along d) over parallel lines: from
+// each start, lengthMm along `along` in 0.25 mm steps. The steepest slope between two steps
+// shows a cliff or a slit; the lowest and highest heights, that the lines run under the skin.
+struct HeightProfile {
+    double steepest = 0, lowestMm = 1e9, highestMm = -1e9;
+};
+HeightProfile heightProfile(const OrganField& skin, const std::vector<Vec3>& starts,
+                            const Vec3& along, double lengthMm, const Vec3& d) {
+    HeightProfile out;
+    for (const Vec3& start : starts) {
+        double previous = skinHeightMm(skin, start, d);
+        for (double s = 0.25; s <= lengthMm + 1e-9; s += 0.25) {
+            const double h = skinHeightMm(skin, start + s * along, d);
+            out.steepest = std::max(out.steepest, std::abs(h - previous) / 0.25);
+            out.lowestMm = std::min(out.lowestMm, h);
+            out.highestMm = std::max(out.highestMm, h);
+            previous = h;
+        }
+    }
+    return out;
+}
+
 // Where a digit's points end over the palm its skin fades onto the palm's instead of ending in
 // a cliff: MyoHand's middle finger wraps its extensor tendon in a ridge about 3.5 mm high that
 // ends about 7 mm proximal of the knuckle. Along four lines over the ridge's crest (x = 21-24 mm,
@@ -739,19 +761,45 @@ TEST(Skin, DigitSkinEndsOverThePalmWithoutACliffMyoHand) {
     const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
     const auto internal = skinInternalField(rig, world, 4.0);
     const OrganField skin = skinField(rig, world, internal, internal->organs().front(), 4.0);
-    double steepest = 0, highest = 0;
-    for (double x = 21; x <= 24; x += 1) {
-        double previous = skinHeightMm(skin, Vec3(x, -328, 40), Vec3::UnitZ());
-        for (double y = -327.75; y <= -315; y += 0.25) {
-            const double h = skinHeightMm(skin, Vec3(x, y, 40), Vec3::UnitZ());
-            steepest = std::max(steepest, std::abs(h - previous) / 0.25);
-            highest = std::max(highest, h);
-            previous = h;
-        }
-    }
-    EXPECT_GT(highest, 5.0); // the lines run over the skin, not through a gap
-    EXPECT_LT(steepest, 0.6);
-    std::cout << "MyoHand middle finger's extensor ridge end: steepest slope " << steepest << "\n";
+    std::vector<Vec3> starts;
+    for (double x = 21; x <= 24; x += 1)
+        starts.push_back(Vec3(x, -328, 40));
+    const HeightProfile ridge = heightProfile(skin, starts, Vec3::UnitY(), 13, Vec3::UnitZ());
+    EXPECT_GT(ridge.highestMm, 5.0); // the lines run over the skin, not through a gap
+    EXPECT_LT(ridge.steepest, 0.6);
+    std::cout << "MyoHand middle finger's extensor ridge end: steepest slope " << ridge.steepest
+              << "\n";
+}
+
+// Where the skin spans a wide groove of the internal structure, its regions weigh it down to
+// the groove's floor (the inward reach is not gated by the depth of the organs below): gated
+// at 6-8 mm, the weight fell to the fallback's just under the surface, and the fallback (the
+// organs moved out by the minimum thickness) cut slits and steps 2-3 mm deep into the skin.
+// Steepest slope between 0.25 mm steps, MyoHand at rest: on the forearm beside the ulna
+// (x = -9 .. -2 mm, y = -125 .. -80 mm, heights from z = 0 toward the palm) 20.5 with the gate,
+// 1.97 without; on the back of the hand between the diverging extensor tendons (x = 12 .. 40
+// mm, y = -300 .. -265 mm, from z = 30 mm up) 6.15 and 1.94.
+TEST(Skin, SpansWideGroovesWithoutSlitsMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    const Rig& rig = myohandSkinRig(dir);
+    const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
+    const auto internal = skinInternalField(rig, world, 4.0);
+    const OrganField skin = skinField(rig, world, internal, internal->organs().front(), 4.0);
+    std::vector<Vec3> forearmStarts, backStarts;
+    for (double y = -125; y <= -80; y += 5)
+        forearmStarts.push_back(Vec3(-9, y, 0));
+    for (double y = -300; y <= -265; y += 2.5)
+        backStarts.push_back(Vec3(12, y, 30));
+    const HeightProfile forearm =
+        heightProfile(skin, forearmStarts, Vec3::UnitX(), 7, -Vec3::UnitZ());
+    const HeightProfile back = heightProfile(skin, backStarts, Vec3::UnitX(), 28, Vec3::UnitZ());
+    EXPECT_GT(forearm.lowestMm, 1.0); // the lines run under the skin
+    EXPECT_GT(back.lowestMm, 1.0);
+    EXPECT_LT(forearm.steepest, 3.0);
+    EXPECT_LT(back.steepest, 3.0);
+    std::cout << "MyoHand steepest slopes: forearm beside the ulna " << forearm.steepest
+              << ", back of the hand " << back.steepest << "\n";
 }
 
 // Index and middle fingers pressed together: their control points stop at the mid-surface
