@@ -772,13 +772,13 @@ TEST(Skin, DigitSkinEndsOverThePalmWithoutACliffMyoHand) {
 }
 
 // Where the skin spans a wide groove of the internal structure, its regions weigh it down to
-// the groove's floor (the inward reach is not gated by the depth of the organs below): gated
-// at 6-8 mm, the weight fell to the fallback's just under the surface, and the fallback (the
-// organs moved out by the minimum thickness) cut slits and steps 2-3 mm deep into the skin.
-// Steepest slope between 0.25 mm steps, MyoHand at rest: on the forearm beside the ulna
-// (x = -9 .. -2 mm, y = -125 .. -80 mm, heights from z = 0 toward the palm) 20.5 with the gate,
-// 1.97 without; on the back of the hand between the diverging extensor tendons (x = 12 .. 40
-// mm, y = -300 .. -265 mm, from z = 30 mm up) 6.15 and 1.94.
+// the groove's floor (the points' inward reach is gated only where the organs lie more than
+// 11 mm below): gated at 6-8 mm, the weight fell to the fallback's just under the surface, and
+// the fallback (the organs moved out by the minimum thickness) cut slits and steps 2-3 mm deep
+// into the skin. Steepest slope between 0.25 mm steps, MyoHand at rest: on the forearm beside
+// the ulna (x = -9 .. -2 mm, y = -125 .. -80 mm, heights from z = 0 toward the palm) 20.5 with
+// the gate at 6 mm, 1.97 at 11; on the back of the hand between the diverging extensor tendons
+// (x = 12 .. 40 mm, y = -300 .. -265 mm, from z = 30 mm up) 6.15 and 1.94.
 TEST(Skin, SpansWideGroovesWithoutSlitsMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();

@@ -19,18 +19,22 @@ namespace handvdb {
 
 namespace {
 
-// A control point's weight reaches this many times its radius into the hand (SkinRegionField),
-// at any distance from the internal structure. It used to be gated to none where the internal
-// structure lay more than 6-8 mm below: where the skin spans a wide groove (MyoHand's forearm
-// beside the ulna, the back of its hand between diverging extensor tendons, its first web space)
-// the points' weight then fell to the fallback's just under the surface, and the fallback (the
-// organs moved out by the minimum thickness, deep in the groove) cut slits and steps 2-3 mm deep
-// into the skin there. The through-depth fade below keeps the reach from passing through the hand.
+// A control point's weight reaches this many times its radius into the hand (SkinRegionField).
 constexpr double kInwardReach = 3.0;
+// ... where the internal structure I lies less than kInwardGateMm below (none beyond
+// kInwardGateMm + 2, smoothly between). Where the skin spans a wide groove (MyoHand's forearm
+// beside the ulna, the back of its hand between diverging extensor tendons, its first web space)
+// the organs lie 7-10 mm under its surface: gated at 6 mm, the weight fell to the fallback's
+// there and the fallback (the organs moved out by the minimum thickness) cut slits and steps
+// 2-3 mm deep into the skin. Not gated at all, far-side points' supports weigh the outside
+// beyond 13 mm, where their fits are flatter than a distance, and sampling MyoHand's skin at
+// 1 mm evaluated twice as many voxels (docs/skin.md, "Slits over wide grooves"). The
+// through-depth fade below keeps the reach from passing through the hand.
+constexpr double kInwardGateMm = 11.0;
 // A point's support reaches at most this far (mm) past the internal structure's far side below
 // it (skinThroughDepthMm), fading over the last kThroughFadeMm: a palm region's palmar points
 // reached through the hand (3 R = 42 mm) and lifted the skin on the back of it, by up to 3 mm,
-// in patches that an inward gate (since removed) cut into wedge-shaped dents with terraced walls
+// in patches that the inward gate (then at 6 mm) cut into wedge-shaped dents with terraced walls
 // (MyoHand, over the index metacarpal). With 5 mm the skin misses 50 of the built-in hand's 1,305
 // points instead of 60, and 72 of MyoHand's 1,733 instead of 76; with 1 or 3 mm fewer still (44 /
 // 48 and 69 / 71), but the webs between the fingers deepen (built-in mean groove 2.15 -> 2.63
@@ -392,12 +396,14 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
                                                 : 0.5 * (digitBone[c] - other);
     };
     const double fallback = b.inner - minThicknessMm_;
+    const double inward =
+        1.0 + (kInwardReach - 1.0) * smoothStep((kInwardGateMm + 2.0 - b.inner) / 2.0);
     constexpr double kFallbackWeight = 1e-3;
     // Weighted sums per blend group (digits 1-5, palm 0), regions in order.
     double sw[kGroups] = {0, 0, 0, 0, 0, 0}, swf[kGroups] = {0, 0, 0, 0, 0, 0};
     for (const SkinRegionField& region : regions_) {
         if (!region.bounds().contains(p)) continue;
-        const double w = region.weight(p, kInwardReach);
+        const double w = region.weight(p, inward);
         if (w <= 0) continue;
         const int g = region.group();
         sw[g] += w;
