@@ -778,7 +778,9 @@ TEST(Skin, DigitSkinEndsOverThePalmWithoutACliffMyoHand) {
 // into the skin. Steepest slope between 0.25 mm steps, MyoHand at rest: on the forearm beside
 // the ulna (x = -9 .. -2 mm, y = -125 .. -80 mm, heights from z = 0 toward the palm) 20.5 with
 // the gate at 6 mm, 1.97 at 11; on the back of the hand between the diverging extensor tendons
-// (x = 12 .. 40 mm, y = -300 .. -265 mm, from z = 30 mm up) 6.15 and 1.94.
+// (x = 12 .. 40 mm, y = -300 .. -265 mm, from z = 30 mm up) 6.15 and 1.94; across the dorsal
+// side of the first web space, where a slit ran along its free edge (x ~ 44 mm, y = -292 ..
+// -286 mm), 24.4 and 0.72 (14.3 with the gate at 8 mm).
 TEST(Skin, SpansWideGroovesWithoutSlitsMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
@@ -794,12 +796,22 @@ TEST(Skin, SpansWideGroovesWithoutSlitsMyoHand) {
     const HeightProfile forearm =
         heightProfile(skin, forearmStarts, Vec3::UnitX(), 7, -Vec3::UnitZ());
     const HeightProfile back = heightProfile(skin, backStarts, Vec3::UnitX(), 28, Vec3::UnitZ());
+    // The web's lines run across its dorsal face, heights along the face's normal.
+    const Vec3 webNormal = Vec3(0.666, 0, 0.747).normalized();
+    std::vector<Vec3> webStarts;
+    for (double y = -290; y <= -285; y += 1)
+        webStarts.push_back(Vec3(42.9, y, 12.9));
+    const HeightProfile web =
+        heightProfile(skin, webStarts, Vec3(-0.227, 0, 0.974).normalized(), 8, webNormal);
     EXPECT_GT(forearm.lowestMm, 1.0); // the lines run under the skin
     EXPECT_GT(back.lowestMm, 1.0);
+    EXPECT_GT(web.lowestMm, 1.0);
     EXPECT_LT(forearm.steepest, 3.0);
     EXPECT_LT(back.steepest, 3.0);
+    EXPECT_LT(web.steepest, 3.0);
     std::cout << "MyoHand steepest slopes: forearm beside the ulna " << forearm.steepest
-              << ", back of the hand " << back.steepest << "\n";
+              << ", back of the hand " << back.steepest << ", first web space " << web.steepest
+              << "\n";
 }
 
 // Index and middle fingers pressed together: their control points stop at the mid-surface
