@@ -618,6 +618,20 @@ TEST(Skin, LevelSetMeasureSeesThePinchsHandle) {
     EXPECT_EQ(smoothedLevelSetEuler(*skin), 0);
 }
 
+// The rest pose's skin function with what it reads (the internal structure must outlive it).
+struct RestSkin {
+    std::vector<Rigid> world;
+    std::shared_ptr<const InternalField> internal;
+    OrganField skin;
+};
+RestSkin restSkin(const Rig& rig) {
+    RestSkin out;
+    out.world = worldFromBone(rig, restPose(rig));
+    out.internal = skinInternalField(rig, out.world, 4.0);
+    out.skin = skinField(rig, out.world, out.internal, out.internal->organs().front(), 4.0);
+    return out;
+}
+
 // Distance (mm) from p (inside the skin) along the unit d to the skin's first crossing: 0.1 mm
 // steps (the skin between close fingers is thin), then bisection.
 double skinHeightMm(const OrganField& skin, const Vec3& p, const Vec3& d) {
@@ -637,9 +651,9 @@ struct WebGrooves {
     double palmarTurnMeanDeg = 0;
 };
 WebGrooves webGrooves(const Rig& rig) {
-    const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
-    const auto internal = skinInternalField(rig, world, 4.0);
-    const OrganField skin = skinField(rig, world, internal, internal->organs().front(), 4.0);
+    const RestSkin rest = restSkin(rig);
+    const std::vector<Rigid>& world = rest.world;
+    const OrganField& skin = rest.skin;
     auto height = [&](const Vec3& p, const Vec3& d) { return skinHeightMm(skin, p, d); };
     WebGrooves out;
     int count = 0, lines = 0;
@@ -704,9 +718,8 @@ TEST(Skin, WebsBridgeTheFingersBases) {
 // A digit's skin is its own at its control points: the edge fade, which pulls it onto the
 // palm's where its points end, is 1 at every own point of every digit group (rest pose).
 void expectNoEdgeFadeAtOwnPoints(const Rig& rig, const std::string& what) {
-    const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
-    const auto internal = skinInternalField(rig, world, 4.0);
-    const OrganField skin = skinField(rig, world, internal, internal->organs().front(), 4.0);
+    const RestSkin rest = restSkin(rig);
+    const OrganField& skin = rest.skin;
     const auto* primitive = dynamic_cast<const SkinPrimitive*>(skin.primitives().front().get());
     ASSERT_TRUE(primitive);
     size_t points = 0, faded = 0;
@@ -758,9 +771,8 @@ TEST(Skin, DigitSkinEndsOverThePalmWithoutACliffMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
     const Rig& rig = myohandSkinRig(dir);
-    const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
-    const auto internal = skinInternalField(rig, world, 4.0);
-    const OrganField skin = skinField(rig, world, internal, internal->organs().front(), 4.0);
+    const RestSkin rest = restSkin(rig);
+    const OrganField& skin = rest.skin;
     std::vector<Vec3> starts;
     for (double x = 21; x <= 24; x += 1)
         starts.push_back(Vec3(x, -328, 40));
@@ -785,9 +797,8 @@ TEST(Skin, SpansWideGroovesWithoutSlitsMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
     const Rig& rig = myohandSkinRig(dir);
-    const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
-    const auto internal = skinInternalField(rig, world, 4.0);
-    const OrganField skin = skinField(rig, world, internal, internal->organs().front(), 4.0);
+    const RestSkin rest = restSkin(rig);
+    const OrganField& skin = rest.skin;
     std::vector<Vec3> forearmStarts, backStarts;
     for (double y = -125; y <= -80; y += 5)
         forearmStarts.push_back(Vec3(-9, y, 0));
