@@ -588,22 +588,6 @@ TEST(Skin, OneClosedSurfaceWithoutHandlesInTheRestPoseMyoHand) {
     expectSphereInTheRestPose(myohandSkinRig(dir), 1.0, "MyoHand 1 mm");
 }
 
-// The webs between the fingers: near the knuckles the skin bridges from one finger to the next
-// (skinWebLengthMm) instead of following each phalanx's side down into the gap. A groove is
-// measured along the fingers' dorsal and palmar directions: how far the skin above the midpoint
-// of two neighbouring proximal phalanges' axes lies below the lower of the two fingers' skins, at
-// 10, 20 and 30 % of the phalanges' length (three webs, two sides: 18 grooves). Before the webs
-// the mean was 3.07 mm built-in and 4.56 mm MyoHand (deepest 8.5 and 14.9 mm: a visible pit
-// between MyoHand's middle and ring fingers); with them 2.15 and 1.91 mm (deepest 8.0 and 5.8);
-// 2.52 and 1.85 mm since the thumb's group stops at the mid-surface to the index (2026-12-21: it
-// had filled the built-in index-middle web's palmar side, a surface of the wrong digit).
-// The palmar webs' creases: along the line from one proximal phalanx's axis to its neighbour's
-// (at the same 10, 20 and 30 %), the skin's palmar profile in 0.25 mm steps, and its sharpest
-// turn between two steps; the mean over the nine lines. Until the fingers could pass the
-// mid-surface in the palmar web (kWebOverlapMm, 2026-12-21) each finger's skin ended in a flat
-// contact face there whose edge met the palm's web surface in a V-shaped crease: built-in mean
-// 39.8 degrees (ring-little 71-82), MyoHand 34.7; since then 11.2 and 29.1, and 12.1 and 29.3
-// since the control points' thicknesses are averaged (2026-12-22).
 // The smoothed LevelSetMeasure sees a handle: in the built-in pinch the thumb and index
 // fingertips touch in a ring, and both counts read 0.
 TEST(Skin, LevelSetMeasureSeesThePinchsHandle) {
@@ -646,6 +630,22 @@ double skinHeightMm(const OrganField& skin, const Vec3& p, const Vec3& d) {
     return lo;
 }
 
+// The webs between the fingers: near the knuckles the skin bridges from one finger to the next
+// (skinWebLengthMm) instead of following each phalanx's side down into the gap. A groove is
+// measured along the fingers' dorsal and palmar directions: how far the skin above the midpoint
+// of two neighbouring proximal phalanges' axes lies below the lower of the two fingers' skins, at
+// 10, 20 and 30 % of the phalanges' length (three webs, two sides: 18 grooves). Before the webs
+// the mean was 3.07 mm built-in and 4.56 mm MyoHand (deepest 8.5 and 14.9 mm: a visible pit
+// between MyoHand's middle and ring fingers); with them 2.15 and 1.91 mm (deepest 8.0 and 5.8);
+// 2.52 and 1.85 mm since the thumb's group stops at the mid-surface to the index (2026-12-21: it
+// had filled the built-in index-middle web's palmar side, a surface of the wrong digit).
+// The palmar webs' creases: along the line from one proximal phalanx's axis to its neighbour's
+// (at the same 10, 20 and 30 %), the skin's palmar profile in 0.25 mm steps, and its sharpest
+// turn between two steps; the mean over the nine lines. Until the fingers could pass the
+// mid-surface in the palmar web (kWebOverlapMm, 2026-12-21) each finger's skin ended in a flat
+// contact face there whose edge met the palm's web surface in a V-shaped crease: built-in mean
+// 39.8 degrees (ring-little 71-82), MyoHand 34.7; since then 11.2 and 29.1, and 12.1 and 29.3
+// since the control points' thicknesses are averaged (2026-12-22).
 struct WebGrooves {
     double meanMm = 0, deepestMm = -1e9;
     double palmarTurnMeanDeg = 0;
@@ -719,8 +719,8 @@ TEST(Skin, WebsBridgeTheFingersBases) {
 // palm's where its points end, is 1 at every own point of every digit group (rest pose).
 void expectNoEdgeFadeAtOwnPoints(const Rig& rig, const std::string& what) {
     const RestSkin rest = restSkin(rig);
-    const OrganField& skin = rest.skin;
-    const auto* primitive = dynamic_cast<const SkinPrimitive*>(skin.primitives().front().get());
+    const auto* primitive =
+        dynamic_cast<const SkinPrimitive*>(rest.skin.primitives().front().get());
     ASSERT_TRUE(primitive);
     size_t points = 0, faded = 0;
     for (const SkinRegionField& region : primitive->regions())

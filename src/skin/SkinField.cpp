@@ -216,12 +216,15 @@ double SkinRegionField::inwardGrowth(const Vec3& normalRegion) const {
     return group_ < 2 ? 1.0 : skinPalmarShare(normalRegion.y());
 }
 
+double SkinRegionField::ownBoxDistance2(const Vec3& q) const {
+    return (ownBox_.lo - q).cwiseMax(q - ownBox_.hi).cwiseMax(0.0).squaredNorm();
+}
+
 double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
     const Vec3 q = regionFromWorld_ * pWorld;
     // No point's support reaches farther than inward R.
     const double maxRadius2 = inward * inward * radiusMm_ * radiusMm_;
-    const Vec3 outside = (ownBox_.lo - q).cwiseMax(q - ownBox_.hi).cwiseMax(0.0);
-    if (outside.squaredNorm() >= maxRadius2) return 0.0;
+    if (ownBoxDistance2(q) >= maxRadius2) return 0.0;
 #if defined(__AVX2__) && defined(__FMA__)
     // Each point's support reaches R outward and up to kInwardReach R inward, growing smoothly
     // with depth below its tangent plane (skinSupportRadiusMm), so the hand's inside keeps weight.
@@ -284,8 +287,7 @@ double SkinRegionField::weight(const Vec3& pWorld, double inward) const {
 void SkinRegionField::addNeighbourMoments(const Vec3& pWorld, NeighbourMoments& moments) const {
     const Vec3 q = regionFromWorld_ * pWorld;
     const double r2 = neighbourRadiusMm() * neighbourRadiusMm();
-    const Vec3 outside = (ownBox_.lo - q).cwiseMax(q - ownBox_.hi).cwiseMax(0.0);
-    if (outside.squaredNorm() >= r2) return;
+    if (ownBoxDistance2(q) >= r2) return;
     Vec3 offset = Vec3::Zero(), normal = Vec3::Zero();
     double sum = 0;
     for (size_t k = 0; k < own_.size(); ++k) {

@@ -92,6 +92,8 @@ class SkinRegionField {
   private:
     // 0..1: how much of `inward` an own point with this normal (region frame) gets.
     double inwardGrowth(const Vec3& normalRegion) const;
+    // Squared distance (mm^2) from q (region frame) to the own points' box; 0 inside it.
+    double ownBoxDistance2(const Vec3& q) const;
     std::shared_ptr<const Hrbf> hrbf_;
     std::vector<Vec3> own_, ownNormals_; // region frame
     std::vector<double> ownThrough_;     // mm, one per own point
