@@ -11,7 +11,8 @@ using namespace handvdb;
 namespace {
 TriangleMesh unitCube() {
     TriangleMesh m;
-    for (int i = 0; i < 8; ++i) m.vertices.emplace_back(i & 1, (i >> 1) & 1, (i >> 2) & 1);
+    for (int i = 0; i < 8; ++i)
+        m.vertices.emplace_back(i & 1, (i >> 1) & 1, (i >> 2) & 1);
     // Outward, counter-clockwise seen from outside.
     m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
                    {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
@@ -33,7 +34,8 @@ TEST(TriangleMesh, CubeAreaVolumeTopology) {
 
 TEST(TriangleMesh, NormalsPointOutwardEvenWhenWindingIsInverted) {
     TriangleMesh cube = unitCube();
-    for (auto& t : cube.triangles) std::swap(t[1], t[2]);
+    for (auto& t : cube.triangles)
+        std::swap(t[1], t[2]);
     EXPECT_LT(meshVolume(cube), 0.0);
     EXPECT_EQ(meshTopology(cube).misorientedEdges, 0u);
     const auto n = areaWeightedNormals(cube);
@@ -62,6 +64,7 @@ TEST(AtomicFile, FailedWriteKeepsPreviousContent) {
     EXPECT_EQ(content, "first");
     // Nothing but the finished file is left in the folder.
     size_t files = 0;
-    for (auto& e : std::filesystem::directory_iterator(dir)) (void)e, ++files;
+    for (auto& e : std::filesystem::directory_iterator(dir))
+        (void)e, ++files;
     EXPECT_EQ(files, 1u);
 }

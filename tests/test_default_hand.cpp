@@ -21,21 +21,21 @@ using namespace handvdb;
 namespace {
 
 const std::vector<std::string> kNames = {
-    "radius",    "ulna",      "scaphoid", "lunate",  "triquetrum", "pisiform", "trapezium",
-    "trapezoid", "capitate",  "hamate",   "1mc",     "2mc",        "3mc",      "4mc",
-    "5mc",       "thumbprox", "thumbdist", "2proxph", "3proxph",   "4proxph",  "5proxph",
-    "2midph",    "3midph",    "4midph",   "5midph",  "2distph",    "3distph",  "4distph",
-    "5distph"};
+    "radius",    "ulna",      "scaphoid", "lunate",    "triquetrum", "pisiform",
+    "trapezium", "trapezoid", "capitate", "hamate",    "1mc",        "2mc",
+    "3mc",       "4mc",       "5mc",      "thumbprox", "thumbdist",  "2proxph",
+    "3proxph",   "4proxph",   "5proxph",  "2midph",    "3midph",     "4midph",
+    "5midph",    "2distph",   "3distph",  "4distph",   "5distph"};
 
 // Principal-axis lengths of /work/shared/anatomy-facts.md (MyoHand measurements), mm.
 const std::map<std::string, double> kLengths = {
-    {"1mc", 45.8},     {"2mc", 66.1},     {"3mc", 64.3},     {"4mc", 60.7},
-    {"5mc", 54.6},     {"thumbprox", 30.1}, {"2proxph", 40.8}, {"3proxph", 42.7},
-    {"4proxph", 38.1}, {"5proxph", 34.3}, {"2midph", 23.8},  {"3midph", 28.3},
-    {"4midph", 24.0},  {"5midph", 20.0},  {"thumbdist", 18.9}, {"2distph", 15.7},
-    {"3distph", 16.9}, {"4distph", 17.0}, {"5distph", 14.8}};
+    {"1mc", 45.8},     {"2mc", 66.1},       {"3mc", 64.3},       {"4mc", 60.7},
+    {"5mc", 54.6},     {"thumbprox", 30.1}, {"2proxph", 40.8},   {"3proxph", 42.7},
+    {"4proxph", 38.1}, {"5proxph", 34.3},   {"2midph", 23.8},    {"3midph", 28.3},
+    {"4midph", 24.0},  {"5midph", 20.0},    {"thumbdist", 18.9}, {"2distph", 15.7},
+    {"3distph", 16.9}, {"4distph", 17.0},   {"5distph", 14.8}};
 
-const std::set<std::string> kCarpals = {"scaphoid", "lunate",    "triquetrum", "pisiform",
+const std::set<std::string> kCarpals = {"scaphoid",  "lunate",    "triquetrum", "pisiform",
                                         "trapezium", "trapezoid", "capitate",   "hamate"};
 
 struct Hand {
@@ -48,7 +48,8 @@ const Hand& hand() {
     static const Hand h = [] {
         Hand out;
         buildDefaultHand(out.bones, out.joints);
-        for (const NamedMesh& b : out.bones) out.byName[b.name] = &b.mesh;
+        for (const NamedMesh& b : out.bones)
+            out.byName[b.name] = &b.mesh;
         return out;
     }();
     return h;
@@ -61,10 +62,12 @@ struct Principal {
 
 Principal principalAxis(const TriangleMesh& m) {
     Vec3 c = Vec3::Zero();
-    for (const Vec3& v : m.vertices) c += v;
+    for (const Vec3& v : m.vertices)
+        c += v;
     c /= double(m.vertices.size());
     Mat3 cov = Mat3::Zero();
-    for (const Vec3& v : m.vertices) cov += (v - c) * (v - c).transpose();
+    for (const Vec3& v : m.vertices)
+        cov += (v - c) * (v - c).transpose();
     Eigen::SelfAdjointEigenSolver<Mat3> es(cov);
     Principal p{c, es.eigenvectors().col(2), 1e300, -1e300};
     for (const Vec3& v : m.vertices) {
@@ -77,7 +80,8 @@ Principal principalAxis(const TriangleMesh& m) {
 double minVertexDistance(const std::vector<Vec3>& pts, const TriangleMesh& b) {
     double best = 1e300;
     for (const Vec3& p : pts)
-        for (const Vec3& q : b.vertices) best = std::min(best, (p - q).squaredNorm());
+        for (const Vec3& q : b.vertices)
+            best = std::min(best, (p - q).squaredNorm());
     return std::sqrt(best);
 }
 
@@ -119,8 +123,8 @@ double pointTriangleDistance(const Vec3& p, const Vec3& a, const Vec3& b, const 
 double distanceToMesh(const TriangleMesh& m, const Vec3& p) {
     double best = 1e300;
     for (const auto& t : m.triangles)
-        best = std::min(best, pointTriangleDistance(p, m.vertices[t[0]], m.vertices[t[1]],
-                                                    m.vertices[t[2]]));
+        best = std::min(
+            best, pointTriangleDistance(p, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]));
     return best;
 }
 
@@ -155,7 +159,8 @@ const std::string kSamplePath = "/samples/default_hand/bones.obj";
 TEST(DefaultHand, HasTheMyoHandBoneNames) {
     const Hand& h = hand();
     ASSERT_EQ(h.bones.size(), 29u);
-    for (size_t i = 0; i < kNames.size(); ++i) EXPECT_EQ(h.bones[i].name, kNames[i]);
+    for (size_t i = 0; i < kNames.size(); ++i)
+        EXPECT_EQ(h.bones[i].name, kNames[i]);
     ASSERT_EQ(h.joints.size(), 28u);
     std::set<std::string> children;
     for (const DefaultHandJoint& j : h.joints) {
@@ -209,8 +214,8 @@ TEST(DefaultHand, VertexCountsAndNoDuplicates) {
         // Distinct even at the OBJ's 4 decimals.
         std::set<std::tuple<long long, long long, long long>> seen;
         for (const Vec3& v : b.mesh.vertices)
-            seen.insert({std::llround(v.x() * 1e4), std::llround(v.y() * 1e4),
-                         std::llround(v.z() * 1e4)});
+            seen.insert(
+                {std::llround(v.x() * 1e4), std::llround(v.y() * 1e4), std::llround(v.z() * 1e4)});
         EXPECT_EQ(seen.size(), n);
     }
 }
@@ -247,10 +252,12 @@ TEST(DefaultHand, SitsWhereMyoHandSits) {
         if (b.name.size() < 3 || b.name.compare(b.name.size() - 2, 2, "ph") != 0) continue;
         const TriangleMesh& m = b.mesh;
         Vec3 c = Vec3::Zero();
-        for (const Vec3& v : m.vertices) c += v;
+        for (const Vec3& v : m.vertices)
+            c += v;
         c /= double(m.vertices.size());
         Mat3 cov = Mat3::Zero();
-        for (const Vec3& v : m.vertices) cov += (v - c) * (v - c).transpose();
+        for (const Vec3& v : m.vertices)
+            cov += (v - c) * (v - c).transpose();
         Eigen::SelfAdjointEigenSolver<Mat3> es(cov);
         double width = 0.0, depth = 0.0;
         for (const Vec3& v : m.vertices) {
@@ -281,8 +288,7 @@ TEST(DefaultHand, EachBoneSitsAgainstItsParent) {
         // Long bones: the parent is the nearest bone to the base (the end nearer the joint).
         EXPECT_GT(windingNumber(parent, j.rotationCenterMm), 0.5);
         const Principal p = principalAxis(child);
-        const double sign =
-            (j.rotationCenterMm - p.centre).dot(p.axis) > 0.0 ? 1.0 : -1.0;
+        const double sign = (j.rotationCenterMm - p.centre).dot(p.axis) > 0.0 ? 1.0 : -1.0;
         std::vector<Vec3> base;
         for (const Vec3& v : child.vertices) {
             const double along = sign * (v - p.centre).dot(p.axis);
@@ -305,9 +311,11 @@ TEST(DefaultHand, EachBoneSitsAgainstItsParent) {
 
 TEST(DefaultHand, MetacarpalBasesTouchTheirCarpals) {
     const Hand& h = hand();
-    const std::map<std::string, std::string> carpalOf = {
-        {"1mc", "trapezium"}, {"2mc", "trapezoid"}, {"3mc", "capitate"},
-        {"4mc", "hamate"},    {"5mc", "hamate"}};
+    const std::map<std::string, std::string> carpalOf = {{"1mc", "trapezium"},
+                                                         {"2mc", "trapezoid"},
+                                                         {"3mc", "capitate"},
+                                                         {"4mc", "hamate"},
+                                                         {"5mc", "hamate"}};
     for (const auto& [mc, carpal] : carpalOf) {
         SCOPED_TRACE(mc);
         const TriangleMesh& m = *h.byName.at(mc);
@@ -380,8 +388,7 @@ TEST(DefaultHand, RegeneratedObjMatchesTheCommittedSample) {
 }
 
 TEST(DefaultHand, ObjRoundTripKeepsTheBones) {
-    const std::vector<NamedMesh> back =
-        readSkeletonObj(test::sourceDir() + kSamplePath);
+    const std::vector<NamedMesh> back = readSkeletonObj(test::sourceDir() + kSamplePath);
     ASSERT_EQ(back.size(), hand().bones.size());
     for (size_t i = 0; i < back.size(); ++i) {
         SCOPED_TRACE(back[i].name);
@@ -398,7 +405,8 @@ TEST(DefaultHand, ObjRoundTripKeepsTheBones) {
 TEST(DefaultHand, CliWritesTheSameFile) {
     const std::string dir = test::scratchDir("default_hand_cli");
     const std::string path = dir + "/hand.obj";
-    const std::string cmd = "\"" + test::cliPath() + "\" skeleton --out \"" + path + "\" >/dev/null";
+    const std::string cmd =
+        "\"" + test::cliPath() + "\" skeleton --out \"" + path + "\" >/dev/null";
     ASSERT_EQ(std::system(cmd.c_str()), 0);
     EXPECT_TRUE(sameObj(test::slurp(path), test::slurp(test::sourceDir() + kSamplePath)));
     const std::string help = "\"" + test::cliPath() + "\" skeleton --help >/dev/null";

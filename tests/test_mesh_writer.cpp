@@ -21,7 +21,8 @@ namespace {
 /// Unit cube, outward and counter-clockwise seen from outside, shifted so floats are not trivial.
 TriangleMesh cubeMesh(const Vec3& shift) {
     TriangleMesh m;
-    for (int i = 0; i < 8; ++i) m.vertices.push_back(Vec3(i & 1, (i >> 1) & 1, (i >> 2) & 1) * 1.7 + shift);
+    for (int i = 0; i < 8; ++i)
+        m.vertices.push_back(Vec3(i & 1, (i >> 1) & 1, (i >> 2) & 1) * 1.7 + shift);
     m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
                    {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
     return m;
@@ -46,7 +47,8 @@ Ply splitPly(const std::string& bytes) {
     EXPECT_NE(at, std::string::npos);
     if (at == std::string::npos) return ply;
     std::istringstream h(bytes.substr(0, at + end.size()));
-    for (std::string line; std::getline(h, line);) ply.header.push_back(line);
+    for (std::string line; std::getline(h, line);)
+        ply.header.push_back(line);
     ply.body = bytes.substr(at + end.size());
     return ply;
 }
@@ -58,21 +60,23 @@ template <typename T> T getAt(const std::string& s, size_t offset) {
 }
 
 std::vector<std::string> expectedPlyProperties() {
-    return {"property float x",  "property float y",   "property float z",
-            "property float nx", "property float ny",  "property float nz",
+    return {"property float x",   "property float y",     "property float z",
+            "property float nx",  "property float ny",    "property float nz",
             "property uchar red", "property uchar green", "property uchar blue"};
 }
 
 size_t countPrefix(const std::string& text, const std::string& prefix) {
     size_t n = 0;
     std::istringstream in(text);
-    for (std::string line; std::getline(in, line);) n += line.rfind(prefix, 0) == 0;
+    for (std::string line; std::getline(in, line);)
+        n += line.rfind(prefix, 0) == 0;
     return n;
 }
 
 std::vector<std::string> sortedFilesIn(const std::string& dir) {
     std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+    for (const auto& e : fs::directory_iterator(dir))
+        names.push_back(e.path().filename().string());
     std::sort(names.begin(), names.end());
     return names;
 }
@@ -80,17 +84,17 @@ std::vector<std::string> sortedFilesIn(const std::string& dir) {
 } // namespace
 
 TEST(OrganColors, PaperColoursByName) {
-    const Rgb bone = organColor("bone"), tendon = organColor("tendon"), muscle = organColor("muscle"),
-              skin = organColor("skin"), other = organColor("nerve");
-    EXPECT_GT(std::min({bone.r, bone.g, bone.b}), 190);                     // white-ish ivory
-    EXPECT_GE(bone.r, bone.b);                                               // warm
-    EXPECT_GT(tendon.r, 180);                                                // yellow
+    const Rgb bone = organColor("bone"), tendon = organColor("tendon"),
+              muscle = organColor("muscle"), skin = organColor("skin"), other = organColor("nerve");
+    EXPECT_GT(std::min({bone.r, bone.g, bone.b}), 190); // white-ish ivory
+    EXPECT_GE(bone.r, bone.b);                          // warm
+    EXPECT_GT(tendon.r, 180);                           // yellow
     EXPECT_GT(tendon.g, 150);
     EXPECT_LT(tendon.b, tendon.g / 2);
-    EXPECT_GT(muscle.r, 2 * muscle.g);                                       // red
+    EXPECT_GT(muscle.r, 2 * muscle.g); // red
     EXPECT_GT(muscle.r, 2 * muscle.b);
-    EXPECT_TRUE(skin.r > skin.g && skin.g > skin.b);                         // skin tone
-    EXPECT_TRUE(other.r == other.g && other.g == other.b);                   // grey
+    EXPECT_TRUE(skin.r > skin.g && skin.g > skin.b);       // skin tone
+    EXPECT_TRUE(other.r == other.g && other.g == other.b); // grey
     EXPECT_EQ(organColor("Bones"), bone);
     EXPECT_EQ(organColor("tendon_fdp2"), tendon);
     EXPECT_EQ(organColor("SKIN"), skin);
@@ -114,9 +118,12 @@ TEST(MeshWriter, PlyRoundTrip) {
     std::vector<std::string> elements;
     for (const auto& l : ply.header)
         if (l.rfind("comment", 0) != 0) elements.push_back(l);
-    std::vector<std::string> expected = {"ply", "format binary_little_endian 1.0", "element vertex 8"};
-    for (const auto& p : expectedPlyProperties()) expected.push_back(p);
-    expected.insert(expected.end(), {"element face 12", "property list uchar int vertex_indices", "end_header"});
+    std::vector<std::string> expected = {"ply", "format binary_little_endian 1.0",
+                                         "element vertex 8"};
+    for (const auto& p : expectedPlyProperties())
+        expected.push_back(p);
+    expected.insert(expected.end(),
+                    {"element face 12", "property list uchar int vertex_indices", "end_header"});
     EXPECT_EQ(elements, expected);
 
     const size_t vertexBytes = 6 * 4 + 3;
@@ -134,7 +141,8 @@ TEST(MeshWriter, PlyRoundTrip) {
     for (size_t t = 0; t < 12; ++t) {
         const size_t o = 8 * vertexBytes + t * 13;
         EXPECT_EQ(getAt<uint8_t>(ply.body, o), 3);
-        for (int k = 0; k < 3; ++k) EXPECT_EQ(getAt<int32_t>(ply.body, o + 1 + 4 * k), int32_t(mesh.triangles[t][k]));
+        for (int k = 0; k < 3; ++k)
+            EXPECT_EQ(getAt<int32_t>(ply.body, o + 1 + 4 * k), int32_t(mesh.triangles[t][k]));
     }
 }
 
@@ -146,7 +154,8 @@ TEST(MeshWriter, PlyWithoutNormalsGetsOutwardOnes) {
     const Vec3 center = Vec3::Constant(0.85);
     for (size_t i = 0; i < 8; ++i) {
         Vec3 n;
-        for (int a = 0; a < 3; ++a) n[a] = getAt<float>(ply.body, i * 27 + 12 + 4 * a);
+        for (int a = 0; a < 3; ++a)
+            n[a] = getAt<float>(ply.body, i * 27 + 12 + 4 * a);
         EXPECT_NEAR(n.norm(), 1.0, 1e-6);
         EXPECT_GT(n.dot(mesh.vertices[i] - center), 0.0);
     }
@@ -154,7 +163,8 @@ TEST(MeshWriter, PlyWithoutNormalsGetsOutwardOnes) {
 
 TEST(MeshWriter, ScenePlyHoldsEveryOrganInItsColour) {
     const std::string dir = test::scratchDir("scene_ply");
-    std::vector<OrganMesh> organs = {{"bone", cubeMesh(Vec3::Zero())}, {"tendon", cubeMesh(Vec3(5, 0, 0))}};
+    std::vector<OrganMesh> organs = {{"bone", cubeMesh(Vec3::Zero())},
+                                     {"tendon", cubeMesh(Vec3(5, 0, 0))}};
     organs[1].mesh.triangles.pop_back();
     writeScenePly(organs, dir + "/scene.ply");
     const Ply ply = splitPly(readAll(dir + "/scene.ply"));
@@ -175,7 +185,8 @@ TEST(MeshWriter, ScenePlyHoldsEveryOrganInItsColour) {
     }
     // The second organ's faces index its own vertices, after the first organ's.
     const size_t firstTendonFace = 16 * 27 + 12 * 13;
-    EXPECT_EQ(getAt<int32_t>(ply.body, firstTendonFace + 1), int32_t(8 + organs[1].mesh.triangles[0][0]));
+    EXPECT_EQ(getAt<int32_t>(ply.body, firstTendonFace + 1),
+              int32_t(8 + organs[1].mesh.triangles[0][0]));
 }
 
 TEST(MeshWriter, ObjRoundTrip) {
@@ -226,7 +237,8 @@ TEST(MeshWriter, ObjRoundTrip) {
             EXPECT_EQ(float(vn[i][a]), float(mesh.normals[i][a]));
         }
     for (size_t t = 0; t < 12; ++t)
-        for (int k = 0; k < 3; ++k) EXPECT_EQ(f[t][k], mesh.triangles[t][k] + 1);
+        for (int k = 0; k < 3; ++k)
+            EXPECT_EQ(f[t][k], mesh.triangles[t][k] + 1);
 
     std::istringstream mtl(readAll(dir + "/bone.mtl"));
     bool sawMaterial = false, sawKd = false;
@@ -268,7 +280,8 @@ TEST(MeshWriter, SceneObjHasOneObjectAndMaterialPerOrgan) {
     EXPECT_NE(mtl.find("newmtl skin\n"), std::string::npos);
     // Last face of the last organ: indices past the first two organs' 16 vertices.
     const size_t lastF = obj.rfind("\nf ");
-    EXPECT_EQ(obj.substr(lastF + 1, obj.find('\n', lastF + 1) - lastF - 1), "f 20//20 24//24 22//22");
+    EXPECT_EQ(obj.substr(lastF + 1, obj.find('\n', lastF + 1) - lastF - 1),
+              "f 20//20 24//24 22//22");
 }
 
 TEST(MeshWriter, FailedWriteKeepsThePreviousFile) {
@@ -294,9 +307,11 @@ TEST(MeshWriter, FailedWriteKeepsThePreviousFile) {
 TEST(MeshCommand, MeshesEveryLevelSetOfAFile) {
     openvdb::initialize();
     const std::string dir = test::scratchDir("cli_mesh");
-    auto bone = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(5.0f, openvdb::Vec3f(0.0f), 0.5f);
+    auto bone =
+        openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(5.0f, openvdb::Vec3f(0.0f), 0.5f);
     bone->setName("bone");
-    auto skin = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(8.0f, openvdb::Vec3f(1.0f), 0.5f);
+    auto skin =
+        openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(8.0f, openvdb::Vec3f(1.0f), 0.5f);
     skin->setName("skin");
     auto fog = openvdb::FloatGrid::create(0.0f);
     fog->setName("density");
@@ -306,24 +321,28 @@ TEST(MeshCommand, MeshesEveryLevelSetOfAFile) {
 
     test::CliResult r = test::runCliCaptured("mesh '" + vdb + "' --out-dir '" + dir + "/ply'", dir);
     ASSERT_EQ(r.exitCode, 0) << r.out << r.err;
-    EXPECT_EQ(sortedFilesIn(dir + "/ply"), (std::vector<std::string>{"bone.ply", "scene.ply", "skin.ply"}));
+    EXPECT_EQ(sortedFilesIn(dir + "/ply"),
+              (std::vector<std::string>{"bone.ply", "scene.ply", "skin.ply"}));
     EXPECT_NE(r.out.find("bone: "), std::string::npos) << r.out << r.err;
     EXPECT_NE(r.out.find(" triangles, area "), std::string::npos) << r.out << r.err;
     EXPECT_NE(r.out.find(" mm^3"), std::string::npos) << r.out << r.err;
     EXPECT_EQ(r.out.find("density"), std::string::npos) << r.out << r.err;
     const Ply scene = splitPly(readAll(dir + "/ply/scene.ply"));
-    EXPECT_NE(std::find_if(scene.header.begin(), scene.header.end(),
-                           [](const std::string& l) { return l.rfind("comment organ skin ", 0) == 0; }),
-              scene.header.end());
+    EXPECT_NE(
+        std::find_if(scene.header.begin(), scene.header.end(),
+                     [](const std::string& l) { return l.rfind("comment organ skin ", 0) == 0; }),
+        scene.header.end());
 
-    r = test::runCliCaptured("mesh '" + vdb + "' --grid skin --format obj --out-dir '" + dir + "/obj'", dir);
+    r = test::runCliCaptured(
+        "mesh '" + vdb + "' --grid skin --format obj --out-dir '" + dir + "/obj'", dir);
     ASSERT_EQ(r.exitCode, 0) << r.out << r.err;
     EXPECT_EQ(sortedFilesIn(dir + "/obj"),
               (std::vector<std::string>{"scene.mtl", "scene.obj", "skin.mtl", "skin.obj"}));
 
     // Bad input: one line, exit code 1.
     auto oneLineError = [](const test::CliResult& res) {
-        return res.exitCode == 1 && res.out.empty() && std::count(res.err.begin(), res.err.end(), '\n') == 1;
+        return res.exitCode == 1 && res.out.empty() &&
+               std::count(res.err.begin(), res.err.end(), '\n') == 1;
     };
     r = test::runCliCaptured("mesh '" + vdb + "' --grid tendon --out-dir '" + dir + "/x'", dir);
     EXPECT_TRUE(oneLineError(r)) << r.out << r.err;

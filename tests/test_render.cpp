@@ -14,8 +14,8 @@
 #include "render/Validation.h"
 
 #include <openvdb/io/File.h>
-#include <tbb/global_control.h>
 #include <openvdb/tools/LevelSetSphere.h>
+#include <tbb/global_control.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -134,7 +134,8 @@ TEST(RenderMarch, BlendedBundleNormalsAreTheUnions) {
 /// surface (exact at it), like the HRBFs away from their centres.
 class OverestimatingPrimitive : public FieldPrimitive {
   public:
-    OverestimatingPrimitive(FieldPrimitivePtr inner, double factor) : inner_(inner), factor_(factor) {}
+    OverestimatingPrimitive(FieldPrimitivePtr inner, double factor)
+        : inner_(inner), factor_(factor) {}
     Aabb bounds() const override { return inner_->bounds(); }
     double value(const Vec3& p) const override {
         const double d = inner_->value(p);
@@ -148,7 +149,8 @@ class OverestimatingPrimitive : public FieldPrimitive {
 
 TEST(RenderMarch, OverestimatingFunctionStillHitsThinTendon) {
     const double r = 0.6, offset = r - 0.1;
-    const auto capsule = std::make_shared<const CapsulePrimitive>(Vec3(-10, 0, 0), Vec3(10, 0, 0), r, 4.0);
+    const auto capsule =
+        std::make_shared<const CapsulePrimitive>(Vec3(-10, 0, 0), Vec3(10, 0, 0), r, 4.0);
     const OverestimatingPrimitive prim(capsule, 1.9); // below 1 / stepFraction = 2
     FieldMarchOptions opt;
     int hits = 0;
@@ -173,8 +175,8 @@ TEST(RenderMarch, UnionHasNoInnerSurfaces) {
     // From the centre of A towards +X: B's surface is entered at x = 1 (inside A): no surface.
     EXPECT_FALSE(firstFieldCrossing(organ, Vec3(0, 0, 0), Vec3(1, 0, 0), 0.0, 100.0, opt));
     // Without the union test the inner crossing would be found.
-    EXPECT_TRUE(firstFieldCrossing(*organ.primitives()[1], Vec3(0, 0, 0), Vec3(1, 0, 0), 0.0,
-                                   100.0, opt));
+    EXPECT_TRUE(
+        firstFieldCrossing(*organ.primitives()[1], Vec3(0, 0, 0), Vec3(1, 0, 0), 0.0, 100.0, opt));
     // From outside, the union's entry is A's surface.
     auto t = firstFieldCrossing(organ, Vec3(-20, 0, 0), Vec3(1, 0, 0), 0.0, 100.0, opt);
     ASSERT_TRUE(t);
@@ -210,8 +212,10 @@ TEST(RenderSphere, ReversedMeshWindingRendersTheSame) {
     const Vec3 c(0, 0, 0);
     TriangleMesh mesh = sphereMesh(c, 5.0, 0.25);
     TriangleMesh reversed = mesh;
-    for (auto& t : reversed.triangles) std::swap(t[1], t[2]);
-    for (auto& n : reversed.normals) n = -n;
+    for (auto& t : reversed.triangles)
+        std::swap(t[1], t[2]);
+    for (auto& n : reversed.normals)
+        n = -n;
     RenderScene a, b;
     a.organs.push_back(meshOrgan("bone", mesh));
     b.organs.push_back(meshOrgan("bone", reversed));
@@ -243,7 +247,8 @@ TEST(RenderTransparency, InnerSphereShowsThroughSemiTransparentSkin) {
     EXPECT_NEAR(half.depth[i], 41.0, 1e-3);
     const auto colourDiff = [&](const RenderImage& a, const RenderImage& b) {
         int d = 0;
-        for (int ch = 0; ch < 3; ++ch) d += std::abs(int(a.rgb[3 * i + ch]) - int(b.rgb[3 * i + ch]));
+        for (int ch = 0; ch < 3; ++ch)
+            d += std::abs(int(a.rgb[3 * i + ch]) - int(b.rgb[3 * i + ch]));
         return d;
     };
     EXPECT_GT(colourDiff(opaque, half), 15);
@@ -262,8 +267,12 @@ TEST(RenderTransparency, SemiTransparentOrgansCastNoShadowsOnEitherPath) {
     for (bool asMesh : {false, true})
         for (double opacity : {1.0, 0.5}) {
             RenderScene scene;
-            if (asMesh) scene.organs.push_back(meshOrgan("skin", sphereMesh(Vec3::Zero(), 9.0, 0.3), opacity));
-            else scene.organs.push_back(fieldOrgan("skin", namedSphereField("skin", Vec3::Zero(), 9.0), opacity));
+            if (asMesh)
+                scene.organs.push_back(
+                    meshOrgan("skin", sphereMesh(Vec3::Zero(), 9.0, 0.3), opacity));
+            else
+                scene.organs.push_back(
+                    fieldOrgan("skin", namedSphereField("skin", Vec3::Zero(), 9.0), opacity));
             const EmbreeScene embree(scene, FieldMarchOptions{});
             const Vec3 o(0, 0, 30), d(0, 0, -1);
             EXPECT_EQ(embree.occluded(o, d, 0.0, 100.0, EmbreeScene::kShadowMask), opacity >= 1.0)
@@ -280,7 +289,8 @@ TEST(RenderTransparency, SemiTransparentOrgansCastNoShadowsOnEitherPath) {
 TEST(RenderDeterminism, SameImageForAnyThreadCount) {
     auto organs = fingerDemoOrgans();
     RenderScene scene;
-    for (const auto& o : organs) scene.organs.push_back(fieldOrgan(o.name(), o, o.name() == "skin" ? 0.5 : 1.0));
+    for (const auto& o : organs)
+        scene.organs.push_back(fieldOrgan(o.name(), o, o.name() == "skin" ? 0.5 : 1.0));
     const Camera cam = cameraPreset("three-quarter", scene.bounds(), 48, 64);
     RenderOptions opt; // AO and shadows on: the random directions must not depend on scheduling
     opt.aoSamples = 4;
@@ -304,7 +314,8 @@ TEST(RenderCamera, PresetsFrameTheBoundsAndOrientTheHand) {
             const Camera cam = cameraPreset(name, hand, w, h);
             double maxFill = 0.0;
             for (int k = 0; k < 8; ++k) {
-                const Vec3 p((k & 1) ? hand.hi.x() : hand.lo.x(), (k & 2) ? hand.hi.y() : hand.lo.y(),
+                const Vec3 p((k & 1) ? hand.hi.x() : hand.lo.x(),
+                             (k & 2) ? hand.hi.y() : hand.lo.y(),
                              (k & 4) ? hand.hi.z() : hand.lo.z());
                 double px, py;
                 ASSERT_TRUE(cam.project(p, px, py)) << name;
@@ -338,14 +349,16 @@ TEST(RenderCamera, PresetsFrameTheBoundsAndOrientTheHand) {
     } catch (const Error& e) {
         const std::string msg = e.what();
         EXPECT_NE(msg.find("sideways"), std::string::npos);
-        for (const auto& name : cameraPresetNames()) EXPECT_NE(msg.find(name), std::string::npos);
+        for (const auto& name : cameraPresetNames())
+            EXPECT_NE(msg.find(name), std::string::npos);
     }
     EXPECT_THROW(cameraPreset("palmar", Aabb(), 10, 10), Error);
     EXPECT_THROW(lookAtCamera(Vec3(0, 0, 0), Vec3(0, 1, 0), Vec3(0, 1, 0), 30, 10, 10), Error);
 }
 
 TEST(RenderCamera, ProjectInvertsRayDirection) {
-    const Camera cam = lookAtCamera(Vec3(10, 20, -80), Vec3(0, -50, 0), Vec3(0, -1, 0), 40, 300, 200);
+    const Camera cam =
+        lookAtCamera(Vec3(10, 20, -80), Vec3(0, -50, 0), Vec3(0, -1, 0), 40, 300, 200);
     for (double px : {0.5, 77.25, 299.5})
         for (double py : {0.5, 100.0, 199.5}) {
             const Vec3 p = cam.eye + 123.0 * cam.rayDirection(px, py);
@@ -365,7 +378,8 @@ TEST(RenderPng, RoundTripKeepsPixels) {
         img.height = 21;
         img.channels = channels;
         img.pixels.resize(size_t(37) * 21 * channels);
-        for (auto& b : img.pixels) b = uint8_t(rng() & 0xFF);
+        for (auto& b : img.pixels)
+            b = uint8_t(rng() & 0xFF);
         const std::string path = dir + "/img" + std::to_string(channels) + ".png";
         writePng(path, img);
         const PngImage back = readPng(path, channels);
@@ -375,7 +389,8 @@ TEST(RenderPng, RoundTripKeepsPixels) {
     }
     // Only the final files: no temporaries left behind.
     size_t files = 0;
-    for (const auto& e : std::filesystem::directory_iterator(dir)) (void)e, ++files;
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+        (void)e, ++files;
     EXPECT_EQ(files, 2u);
     EXPECT_THROW(readPng(dir + "/missing.png"), Error);
     std::ofstream(dir + "/bad.png") << "not a png";
@@ -396,8 +411,10 @@ TEST(RenderCompare, MetricsFollowTheirDefinitions) {
     b.depth = a.depth;
     a.organ.assign(100, -1);
     b.organ = a.organ;
-    for (int i = 0; i < 30; ++i) a.organ[i] = 0, a.depth[i] = 10.0;       // a covers 0..29
-    for (int i = 20; i < 40; ++i) b.organ[i] = 0, b.depth[i] = 10.0 + 0.01 * (i - 20); // b 20..39
+    for (int i = 0; i < 30; ++i)
+        a.organ[i] = 0, a.depth[i] = 10.0; // a covers 0..29
+    for (int i = 20; i < 40; ++i)
+        b.organ[i] = 0, b.depth[i] = 10.0 + 0.01 * (i - 20); // b 20..39
     const ImageComparison c = compareRenders(a, b);
     EXPECT_EQ(c.coveredBoth, 10u);
     EXPECT_EQ(c.coveredOnlyA, 20u);
@@ -407,9 +424,9 @@ TEST(RenderCompare, MetricsFollowTheirDefinitions) {
     EXPECT_NEAR(c.maxDepthDifference, 0.09, 1e-12);
     EXPECT_NEAR(c.meanDepthDifference, 0.045, 1e-12);
     const PngImage d = diffImage(a, b, 0.1);
-    EXPECT_EQ(d.at(0, 0)[0], 230);  // only a: red
-    EXPECT_EQ(d.at(5, 3)[2], 230);  // only b (index 35): blue
-    EXPECT_EQ(d.at(9, 9)[0], 255);  // neither: white
+    EXPECT_EQ(d.at(0, 0)[0], 230); // only a: red
+    EXPECT_EQ(d.at(5, 3)[2], 230); // only b (index 35): blue
+    EXPECT_EQ(d.at(9, 9)[0], 255); // neither: white
     b.width = 11;
     EXPECT_THROW(compareRenders(a, b), Error);
 }
@@ -418,11 +435,14 @@ TEST(RenderDemo, FingerRendersBothWaysAndAgrees) {
     const auto organs = fingerDemoOrgans();
     ASSERT_EQ(organs.size(), 4u);
     std::vector<TriangleMesh> meshes;
-    for (const auto& o : organs) meshes.push_back(marchingTetrahedra(*denseLevelSet(o, 0.25)));
+    for (const auto& o : organs)
+        meshes.push_back(marchingTetrahedra(*denseLevelSet(o, 0.25)));
     Aabb bounds;
-    for (const auto& o : organs) bounds.expand(o.bounds());
+    for (const auto& o : organs)
+        bounds.expand(o.bounds());
     RenderOptions opt = fastOptions();
-    const auto results = validateRenders(organs, meshes, {"palmar", "radial"}, bounds, 96, 160, opt);
+    const auto results =
+        validateRenders(organs, meshes, {"palmar", "radial"}, bounds, 96, 160, opt);
     ASSERT_EQ(results.size(), 8u);
     for (const auto& v : results) {
         EXPECT_GT(v.comparison.coveredBoth, 50u) << v.organ << " " << v.view;
@@ -441,18 +461,18 @@ TEST(RenderDemo, FingerRendersBothWaysAndAgrees) {
 TEST(RenderCli, RendersVdbAndReportsErrorsInOneLine) {
     openvdb::initialize();
     const std::string dir = test::scratchDir("render_cli");
-    auto bone = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(6.0f, openvdb::Vec3f(0, -20, 0),
-                                                                        0.3f, 3.0f);
+    auto bone = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
+        6.0f, openvdb::Vec3f(0, -20, 0), 0.3f, 3.0f);
     bone->setName("bone");
-    auto skin = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(10.0f, openvdb::Vec3f(0, -20, 0),
-                                                                        0.3f, 3.0f);
+    auto skin = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
+        10.0f, openvdb::Vec3f(0, -20, 0), 0.3f, 3.0f);
     skin->setName("skin");
     openvdb::io::File(dir + "/hand.vdb").write({bone, skin});
     const std::string err = dir + "/err.txt";
 
     ASSERT_EQ(test::runCli("render --vdb " + dir + "/hand.vdb --view dorsal --out " + dir +
-                         "/out.png --width 64 --height 48 --skin-opacity 0.4", "/dev/null",
-                     err),
+                               "/out.png --width 64 --height 48 --skin-opacity 0.4",
+                           "/dev/null", err),
               0)
         << test::slurp(err);
     const PngImage img = readPng(dir + "/out.png");
@@ -460,31 +480,45 @@ TEST(RenderCli, RendersVdbAndReportsErrorsInOneLine) {
     EXPECT_EQ(img.height, 48);
 
     // Explicit camera: the sphere at (0,-20,0) seen from -Z fills the centre pixel.
-    ASSERT_EQ(test::runCli("render --vdb " + dir + "/hand.vdb --organs bone --eye 0,-20,-60 --target 0,-20,0 "
-                     "--fov 20 --out " + dir + "/eye.png --width 33 --height 33 --ao 0 --no-shadows --alpha", "/dev/null",
-                     err),
+    ASSERT_EQ(test::runCli("render --vdb " + dir +
+                               "/hand.vdb --organs bone --eye 0,-20,-60 --target 0,-20,0 "
+                               "--fov 20 --out " +
+                               dir + "/eye.png --width 33 --height 33 --ao 0 --no-shadows --alpha",
+                           "/dev/null", err),
               0)
         << test::slurp(err);
     const PngImage eye = readPng(dir + "/eye.png", 4);
     EXPECT_EQ(eye.at(16, 16)[3], 255);
     EXPECT_EQ(eye.at(0, 0)[3], 0);
-    EXPECT_EQ(test::runCli("render --vdb " + dir + "/hand.vdb --target 0,0,0 --out " + dir + "/x.png", "/dev/null", err), 1);
+    EXPECT_EQ(
+        test::runCli("render --vdb " + dir + "/hand.vdb --target 0,0,0 --out " + dir + "/x.png",
+                     "/dev/null", err),
+        1);
 
-    EXPECT_EQ(test::runCli("render --vdb " + dir + "/nope.vdb --view palmar --out " + dir + "/x.png", "/dev/null", err), 1);
+    EXPECT_EQ(
+        test::runCli("render --vdb " + dir + "/nope.vdb --view palmar --out " + dir + "/x.png",
+                     "/dev/null", err),
+        1);
     std::string msg = test::slurp(err);
     EXPECT_NE(msg.find("nope.vdb"), std::string::npos) << msg;
     EXPECT_EQ(std::count(msg.begin(), msg.end(), '\n'), 1) << msg;
 
-    EXPECT_EQ(test::runCli("render --vdb " + dir + "/hand.vdb --organs bone,muscle --view palmar --out " +
-                         dir + "/x.png", "/dev/null",
-                     err),
+    EXPECT_EQ(test::runCli("render --vdb " + dir +
+                               "/hand.vdb --organs bone,muscle --view palmar --out " + dir +
+                               "/x.png",
+                           "/dev/null", err),
               1);
     msg = test::slurp(err);
     EXPECT_NE(msg.find("muscle"), std::string::npos) << msg;
 
     std::ofstream(dir + "/corrupt.vdb") << "garbage";
-    EXPECT_EQ(test::runCli("render --vdb " + dir + "/corrupt.vdb --out " + dir + "/x.png", "/dev/null", err), 1);
-    EXPECT_EQ(test::runCli("render --vdb " + dir + "/hand.vdb --view sideways --out " + dir + "/x.png", "/dev/null", err), 1);
+    EXPECT_EQ(test::runCli("render --vdb " + dir + "/corrupt.vdb --out " + dir + "/x.png",
+                           "/dev/null", err),
+              1);
+    EXPECT_EQ(
+        test::runCli("render --vdb " + dir + "/hand.vdb --view sideways --out " + dir + "/x.png",
+                     "/dev/null", err),
+        1);
     EXPECT_NE(test::slurp(err).find("three-quarter"), std::string::npos);
     EXPECT_FALSE(std::filesystem::exists(dir + "/x.png"));
 }

@@ -97,7 +97,8 @@ TEST(RenderRig, BoneSurfacePointsProjectOntoCoveredPixels) {
     const Pose pose = restPose(rig);
     const auto world = worldFromBone(rig, pose);
     RenderScene scene;
-    for (auto& [name, field] : organFields(rig, pose)) scene.organs.push_back(fieldOrgan(name, field));
+    for (auto& [name, field] : organFields(rig, pose))
+        scene.organs.push_back(fieldOrgan(name, field));
     const Camera camera = cameraPreset("palmar", handViewBounds(rig, world), 160, 240);
     const RenderImage image = renderScene(scene, camera, silhouetteOptions());
     const std::vector<Vec3> points = boneSurfacePoints(rig, world);
@@ -118,7 +119,8 @@ TEST(RenderRig, BoneSurfacePointsProjectOntoCoveredPixels) {
     ASSERT_GT(inside, points.size() * 9 / 10);
     EXPECT_GT(double(onCovered) / inside, 0.995) << onCovered << " of " << inside;
     size_t covered = 0;
-    for (int id : image.organ) covered += id >= 0;
+    for (int id : image.organ)
+        covered += id >= 0;
     // Thin bones: plenty of background between the fingers.
     EXPECT_GT(covered, image.organ.size() / 20);
     EXPECT_LT(covered, image.organ.size() / 2);
@@ -128,8 +130,8 @@ TEST(RenderRigCli, RendersBuiltInHandWithPlausibleCoverage) {
     const std::string dir = test::scratchDir("render_rig_cli");
     const std::string out = dir + "/out.txt", err = dir + "/err.txt";
     ASSERT_EQ(test::runCli("render --rig " + builtInRigFile() + " --view palmar --out " + dir +
-                         "/palmar.png --width 160 --height 240 --ao 0 --no-shadows --alpha",
-                     out, err),
+                               "/palmar.png --width 160 --height 240 --ao 0 --no-shadows --alpha",
+                           out, err),
               0)
         << test::slurp(err);
     const PngImage img = readPng(dir + "/palmar.png", 4);
@@ -137,7 +139,8 @@ TEST(RenderRigCli, RendersBuiltInHandWithPlausibleCoverage) {
     ASSERT_EQ(img.height, 240);
     size_t covered = 0;
     for (int y = 0; y < img.height; ++y)
-        for (int x = 0; x < img.width; ++x) covered += img.at(x, y)[3] > 0;
+        for (int x = 0; x < img.width; ++x)
+            covered += img.at(x, y)[3] > 0;
     const double fraction = double(covered) / (160.0 * 240.0);
     EXPECT_GT(fraction, 0.05);
     EXPECT_LT(fraction, 0.5);
@@ -153,9 +156,11 @@ TEST(RenderRigCli, RendersBuiltInHandWithPlausibleCoverage) {
     EXPECT_NE(test::slurp(out).find("palmar"), std::string::npos);
 
     // Organs and frames.
-    EXPECT_EQ(test::runCli("render --rig " + builtInRigFile() + " --organs bone --frame all --view dorsal"
-                     " --out " + dir + "/dorsal.png --width 80 --height 120 --ao 0",
-                     out, err),
+    EXPECT_EQ(test::runCli("render --rig " + builtInRigFile() +
+                               " --organs bone --frame all --view dorsal"
+                               " --out " +
+                               dir + "/dorsal.png --width 80 --height 120 --ao 0",
+                           out, err),
               0)
         << test::slurp(err);
     EXPECT_TRUE(std::filesystem::exists(dir + "/dorsal.png"));
@@ -164,44 +169,48 @@ TEST(RenderRigCli, RendersBuiltInHandWithPlausibleCoverage) {
 TEST(RenderRigCli, BadOrganMissingRigAndBadFrameAreOneLineErrors) {
     const std::string dir = test::scratchDir("render_rig_errors");
     const std::string out = dir + "/out.txt", err = dir + "/err.txt";
-    EXPECT_EQ(test::runCli("render --rig " + builtInRigFile() + " --organs bone,gristle --out " + dir +
-                         "/x.png --width 32 --height 32",
-                     out, err),
+    EXPECT_EQ(test::runCli("render --rig " + builtInRigFile() + " --organs bone,gristle --out " +
+                               dir + "/x.png --width 32 --height 32",
+                           out, err),
               1);
     std::string msg = test::slurp(err);
     EXPECT_NE(msg.find("gristle"), std::string::npos) << msg;
     EXPECT_NE(msg.find("bone"), std::string::npos) << msg;
     EXPECT_EQ(test::lineCount(msg), 1u) << msg;
 
-    EXPECT_EQ(test::runCli("render --rig " + dir + "/nope.json --out " + dir + "/x.png", out, err), 1);
+    EXPECT_EQ(test::runCli("render --rig " + dir + "/nope.json --out " + dir + "/x.png", out, err),
+              1);
     msg = test::slurp(err);
     EXPECT_NE(msg.find("nope.json"), std::string::npos) << msg;
     EXPECT_EQ(test::lineCount(msg), 1u) << msg;
 
-    EXPECT_EQ(test::runCli("render --rig " + builtInRigFile() + " --frame elbow --out " + dir + "/x.png",
+    EXPECT_EQ(
+        test::runCli("render --rig " + builtInRigFile() + " --frame elbow --out " + dir + "/x.png",
                      out, err),
-              1);
+        1);
     EXPECT_EQ(test::lineCount(test::slurp(err)), 1u) << test::slurp(err);
 
     EXPECT_EQ(test::runCli("validate --rig " + dir + "/nope.json --voxel 1 --out-dir " + dir + "/v",
-                     out, err),
+                           out, err),
               1);
     msg = test::slurp(err);
     EXPECT_NE(msg.find("nope.json"), std::string::npos) << msg;
     EXPECT_EQ(test::lineCount(msg), 1u) << msg;
 
-    EXPECT_EQ(test::runCli("validate --rig " + builtInRigFile() + " --organs skin --voxel 1 --out-dir " +
-                         dir + "/v",
-                     out, err),
+    EXPECT_EQ(test::runCli("validate --rig " + builtInRigFile() +
+                               " --organs skin --voxel 1 --out-dir " + dir + "/v",
+                           out, err),
               1);
     msg = test::slurp(err);
     EXPECT_NE(msg.find("skin"), std::string::npos) << msg;
     EXPECT_NE(msg.find("bone"), std::string::npos) << msg;
     EXPECT_EQ(test::lineCount(msg), 1u) << msg;
 
-    EXPECT_EQ(test::runCli("validate --rig " + builtInRigFile() + " --views palmar,upside --voxel 1 "
-                     "--out-dir " + dir + "/v",
-                     out, err),
+    EXPECT_EQ(test::runCli("validate --rig " + builtInRigFile() +
+                               " --views palmar,upside --voxel 1 "
+                               "--out-dir " +
+                               dir + "/v",
+                           out, err),
               1);
     EXPECT_NE(test::slurp(err).find("three-quarter"), std::string::npos);
     EXPECT_FALSE(std::filesystem::exists(dir + "/x.png"));
@@ -225,8 +234,8 @@ void validateAndCheck(const std::string& rigFile, const std::string& dir, double
     EXPECT_EQ(report["context"]["voxel_size_mm"].get<double>(), 1.0);
     ASSERT_EQ(report["results"].size(), 2u);
     for (const auto& r : report["results"]) {
-        const std::string stem = dir + "/v/" + r["organ"].get<std::string>() + "_" +
-                                 r["view"].get<std::string>();
+        const std::string stem =
+            dir + "/v/" + r["organ"].get<std::string>() + "_" + r["view"].get<std::string>();
         EXPECT_EQ(r["organ"], "bone");
         EXPECT_GT(r["covered_both"].get<size_t>(), size_t(width * height / 20)) << r.dump();
         EXPECT_LT(r["silhouette_mismatch_percent_of_union"].get<double>(), maxMismatch) << r.dump();

@@ -33,12 +33,13 @@ TEST(RigMyoHand, PhalangesAndMetacarpalsGetAnatomicalParents) {
     const Rig& rig = myohandRig(dir);
     ASSERT_EQ(rig.bones.size(), 29u);
     const std::map<std::string, std::string> expected = {
-        {"thumbprox", "1mc"},   {"thumbdist", "thumbprox"}, {"2proxph", "2mc"},
-        {"3proxph", "3mc"},     {"4proxph", "4mc"},         {"5proxph", "5mc"},
-        {"2midph", "2proxph"},  {"3midph", "3proxph"},      {"4midph", "4proxph"},
-        {"5midph", "5proxph"},  {"2distph", "2midph"},      {"3distph", "3midph"},
-        {"4distph", "4midph"},  {"5distph", "5midph"}};
-    for (const auto& [child, parent] : expected) EXPECT_EQ(parentOf(rig, child), parent) << child;
+        {"thumbprox", "1mc"},  {"thumbdist", "thumbprox"}, {"2proxph", "2mc"},
+        {"3proxph", "3mc"},    {"4proxph", "4mc"},         {"5proxph", "5mc"},
+        {"2midph", "2proxph"}, {"3midph", "3proxph"},      {"4midph", "4proxph"},
+        {"5midph", "5proxph"}, {"2distph", "2midph"},      {"3distph", "3midph"},
+        {"4distph", "4midph"}, {"5distph", "5midph"}};
+    for (const auto& [child, parent] : expected)
+        EXPECT_EQ(parentOf(rig, child), parent) << child;
     // Every metacarpal sits on a carpal; anatomically 1mc on the trapezium, 3mc on the capitate.
     for (const std::string mc : {"1mc", "2mc", "3mc", "4mc", "5mc"}) {
         const RigBone& b = rig.bones[rig.find(mc)];
@@ -141,7 +142,8 @@ TEST(Pose, ForwardKinematicsMovesTheFingertipWhereGeometrySays) {
     // Abduction (positive) moves the finger toward the thumb side.
     pose = restPose(rig);
     pose.angles[mcp].abdDeg = 20;
-    const Vec3 tipAbd = worldFromBone(rig, pose)[tip] * Vec3(rig.bones[tip].boundsBone.hi.x(), 0, 0);
+    const Vec3 tipAbd =
+        worldFromBone(rig, pose)[tip] * Vec3(rig.bones[tip].boundsBone.hi.x(), 0, 0);
     EXPECT_GT((tipAbd - tipRest).dot(rig.hand.radial), 5.0);
 }
 
@@ -149,8 +151,9 @@ TEST(Pose, UnknownJointsAreNamed) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     const Rig& rig = myohandRig(dir);
     try {
-        poseFromJson(rig, nlohmann::json::parse(R"({"2proxph": {"flex": 10}, "6proxph": {}, "tail": {}})"),
-                     "pose.json");
+        poseFromJson(
+            rig, nlohmann::json::parse(R"({"2proxph": {"flex": 10}, "6proxph": {}, "tail": {}})"),
+            "pose.json");
         FAIL() << "no error";
     } catch (const Error& e) {
         const std::string m = e.what();
@@ -160,9 +163,12 @@ TEST(Pose, UnknownJointsAreNamed) {
     }
     EXPECT_THROW(poseFromJson(rig, nlohmann::json::parse(R"({"2proxph": {"flex": "a lot"}})"), "p"),
                  Error);
-    EXPECT_THROW(poseFromJson(rig, nlohmann::json::parse(R"({"2proxph": {"bend": 3}})"), "p"), Error);
-    EXPECT_THROW(poseFromJson(rig, nlohmann::json::parse(R"({"capitate": {"flex": 3}})"), "p"), Error);
-    const Pose ok = poseFromJson(rig, nlohmann::json::parse(R"({"wrist": {"flex": 30, "abd": -5}})"), "p");
+    EXPECT_THROW(poseFromJson(rig, nlohmann::json::parse(R"({"2proxph": {"bend": 3}})"), "p"),
+                 Error);
+    EXPECT_THROW(poseFromJson(rig, nlohmann::json::parse(R"({"capitate": {"flex": 3}})"), "p"),
+                 Error);
+    const Pose ok =
+        poseFromJson(rig, nlohmann::json::parse(R"({"wrist": {"flex": 30, "abd": -5}})"), "p");
     EXPECT_EQ(ok.angles[rig.findJoint("wrist")].flexDeg, 30);
 }
 
@@ -181,7 +187,8 @@ TEST(RigDefaultHand, ParentsAndCentresMatchTheGeneratorsTruth) {
         ASSERT_GE(i, 0) << j.bone;
         const RigBone& b = rig.bones[i];
         if (b.kind == BoneKind::Carpal) {
-            // Carpals are one rigid block: any carpal (or the radius, for the block's root) will do.
+            // Carpals are one rigid block: any carpal (or the radius, for the block's root) will
+            // do.
             ASSERT_GE(b.parent, 0);
             EXPECT_TRUE(rig.bones[b.parent].kind == BoneKind::Carpal ||
                         rig.bones[b.parent].kind == BoneKind::Forearm)

@@ -20,11 +20,12 @@ bool namesOrgan(const std::string& name, const std::string& organ) {
 
 Rgb organColor(const std::string& organName) {
     std::string name;
-    for (char c : organName) name += char(std::tolower(static_cast<unsigned char>(c)));
-    if (namesOrgan(name, "bone")) return {236, 229, 206};   // ivory
-    if (namesOrgan(name, "tendon")) return {232, 196, 58};  // yellow
-    if (namesOrgan(name, "muscle")) return {186, 38, 38};   // red
-    if (namesOrgan(name, "skin")) return {226, 178, 146};   // light skin tone
+    for (char c : organName)
+        name += char(std::tolower(static_cast<unsigned char>(c)));
+    if (namesOrgan(name, "bone")) return {236, 229, 206};  // ivory
+    if (namesOrgan(name, "tendon")) return {232, 196, 58}; // yellow
+    if (namesOrgan(name, "muscle")) return {186, 38, 38};  // red
+    if (namesOrgan(name, "skin")) return {226, 178, 146};  // light skin tone
     return {128, 128, 128};
 }
 

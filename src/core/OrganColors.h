@@ -13,8 +13,12 @@ struct Rgb {
     uint8_t r = 0, g = 0, b = 0;
 };
 
-inline bool operator==(const Rgb& a, const Rgb& b) { return a.r == b.r && a.g == b.g && a.b == b.b; }
-inline bool operator!=(const Rgb& a, const Rgb& b) { return !(a == b); }
+inline bool operator==(const Rgb& a, const Rgb& b) {
+    return a.r == b.r && a.g == b.g && a.b == b.b;
+}
+inline bool operator!=(const Rgb& a, const Rgb& b) {
+    return !(a == b);
+}
 
 /// @brief Colour of an organ by its organ or grid name: `bone`, `tendon`, `muscle`, `skin`
 /// (case-insensitive; a plural `s` or a suffix after `_`, `-`, `.` or a digit is accepted, so

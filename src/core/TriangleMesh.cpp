@@ -34,7 +34,8 @@ std::vector<Vec3> areaWeightedNormals(const TriangleMesh& mesh) {
         const Vec3& a = mesh.vertices[t[0]];
         // The cross product's length is twice the area: it is the area weight.
         const Vec3 w = (mesh.vertices[t[1]] - a).cross(mesh.vertices[t[2]] - a);
-        for (uint32_t i : t) n[i] += w;
+        for (uint32_t i : t)
+            n[i] += w;
     }
     const double sign = meshVolume(mesh) < 0.0 ? -1.0 : 1.0;
     for (Vec3& v : n) {
@@ -57,8 +58,7 @@ MeshTopology meshTopology(const TriangleMesh& mesh) {
     std::vector<char> used(mesh.vertices.size(), 0);
     for (const auto& t : mesh.triangles) {
         const Vec3& a = mesh.vertices[t[0]];
-        const double twiceArea =
-            (mesh.vertices[t[1]] - a).cross(mesh.vertices[t[2]] - a).norm();
+        const double twiceArea = (mesh.vertices[t[1]] - a).cross(mesh.vertices[t[2]] - a).norm();
         if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || twiceArea == 0.0)
             ++topo.degenerateTriangles;
         for (int k = 0; k < 3; ++k) {
@@ -73,9 +73,12 @@ MeshTopology meshTopology(const TriangleMesh& mesh) {
     }
     for (const auto& [key, e] : edges) {
         (void)key;
-        if (e.count == 1) ++topo.boundaryEdges;
-        else if (e.count > 2) ++topo.nonManifoldEdges;
-        else if (e.forward != 1) ++topo.misorientedEdges;
+        if (e.count == 1)
+            ++topo.boundaryEdges;
+        else if (e.count > 2)
+            ++topo.nonManifoldEdges;
+        else if (e.forward != 1)
+            ++topo.misorientedEdges;
     }
     const long long v = std::count(used.begin(), used.end(), 1);
     topo.eulerCharacteristic = v - (long long)edges.size() + (long long)mesh.triangles.size();
@@ -84,7 +87,8 @@ MeshTopology meshTopology(const TriangleMesh& mesh) {
     std::vector<uint32_t> parent(mesh.vertices.size());
     std::iota(parent.begin(), parent.end(), 0u);
     auto find = [&](uint32_t x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+        while (parent[x] != x)
+            x = parent[x] = parent[parent[x]];
         return x;
     };
     for (const auto& t : mesh.triangles) {

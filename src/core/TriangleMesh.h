@@ -19,7 +19,8 @@ struct TriangleMesh {
 
     Aabb bounds() const {
         Aabb b;
-        for (const Vec3& v : vertices) b.expand(v);
+        for (const Vec3& v : vertices)
+            b.expand(v);
         return b;
     }
 };

@@ -151,10 +151,10 @@ Hrbf Hrbf::fromCoefficients(std::vector<Vec3> centres, std::vector<double> alpha
 }
 
 namespace {
-constexpr size_t kBlock = 8;                // centres per SIMD block
+constexpr size_t kBlock = 8; // centres per SIMD block
 // x y z alpha 3alpha -3beta(x y z): the factors of 3 in the kernel are stored, not multiplied.
 constexpr size_t kBlockFloats = 8 * kBlock;
-constexpr size_t kBlockDouble = 4;          // centres per SIMD block in double precision
+constexpr size_t kBlockDouble = 4; // centres per SIMD block in double precision
 constexpr size_t kBlockDoubles = 7 * kBlockDouble;
 // Single precision must agree with double within this (mm) at the probes: below the fits' own
 // error (0.05-0.2 mm) and 1/50 of a 0.5 mm voxel.

@@ -31,12 +31,12 @@ class JsonCursor {
     size_t size() const; ///< array length (fails on non-arrays)
     bool isNull() const { return value_->is_null(); }
 
-    double number() const;       ///< finite number
+    double number() const; ///< finite number
     /// Whole number in [lo, hi] (fails on fractions and on values outside the range).
     long long integer(long long lo, long long hi) const;
     std::string string() const;
     bool boolean() const;
-    Vec3 vec3() const;           ///< [x, y, z] of finite numbers
+    Vec3 vec3() const; ///< [x, y, z] of finite numbers
     std::vector<double> numbers() const;
     std::vector<Vec3> vec3s() const;
     void requireObject() const;
@@ -48,6 +48,8 @@ class JsonCursor {
     std::string file_, path_;
 };
 
-inline nlohmann::json toJson(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+inline nlohmann::json toJson(const Vec3& v) {
+    return nlohmann::json::array({v.x(), v.y(), v.z()});
+}
 
 } // namespace handvdb

@@ -82,8 +82,10 @@ void appendPlyVertices(const TriangleMesh& mesh, const Rgb& uniformColor,
     const std::vector<Vec3>& normals = normalsOf(mesh, storage, path);
     buf.reserve(buf.size() + mesh.vertices.size() * 27);
     for (size_t i = 0; i < mesh.vertices.size(); ++i) {
-        for (int a = 0; a < 3; ++a) put(buf, float(mesh.vertices[i][a]));
-        for (int a = 0; a < 3; ++a) put(buf, float(normals[i][a]));
+        for (int a = 0; a < 3; ++a)
+            put(buf, float(mesh.vertices[i][a]));
+        for (int a = 0; a < 3; ++a)
+            put(buf, float(normals[i][a]));
         const Rgb& color = vertexColors ? (*vertexColors)[i] : uniformColor;
         put(buf, color.r);
         put(buf, color.g);
@@ -95,13 +97,15 @@ void appendPlyFaces(const TriangleMesh& mesh, size_t indexOffset, std::string& b
     buf.reserve(buf.size() + mesh.triangles.size() * 13);
     for (const auto& t : mesh.triangles) {
         put(buf, uint8_t(3));
-        for (uint32_t i : t) put(buf, int32_t(i + indexOffset));
+        for (uint32_t i : t)
+            put(buf, int32_t(i + indexOffset));
     }
 }
 
 std::string plyHeader(size_t vertices, size_t faces, const std::vector<std::string>& comments) {
     std::string h = "ply\nformat binary_little_endian 1.0\ncomment handvdb mesh, units mm\n";
-    for (const std::string& c : comments) h += "comment " + c + "\n";
+    for (const std::string& c : comments)
+        h += "comment " + c + "\n";
     h += "element vertex " + std::to_string(vertices) + "\n";
     h += "property float x\nproperty float y\nproperty float z\n";
     h += "property float nx\nproperty float ny\nproperty float nz\n";
@@ -176,7 +180,8 @@ std::string mtlText(const std::vector<std::pair<std::string, Rgb>>& materials) {
 void writeObj(const std::vector<Part>& organs, const std::string& path) {
     const std::string mtlPath = mtlPathFor(path);
     std::vector<std::pair<std::string, Rgb>> materials;
-    for (const Part& o : organs) materials.emplace_back(o.name, o.color);
+    for (const Part& o : organs)
+        materials.emplace_back(o.name, o.color);
     // The library first: an OBJ never names a library that is not there.
     writeTextFileAtomically(mtlPath, mtlText(materials));
     writeFileAtomically(path, [&](const std::string& tmp) {
@@ -244,7 +249,8 @@ std::string mtlPathFor(const std::string& objPath) {
 namespace {
 std::vector<Part> partsOf(const std::vector<OrganMesh>& organs) {
     std::vector<Part> parts;
-    for (const OrganMesh& o : organs) parts.push_back({o.organ, &o.mesh, organColor(o.organ)});
+    for (const OrganMesh& o : organs)
+        parts.push_back({o.organ, &o.mesh, organColor(o.organ)});
     return parts;
 }
 } // namespace

@@ -15,9 +15,10 @@ namespace handvdb {
 void writePng(const std::string& path, const PngImage& image) {
     if (image.width <= 0 || image.height <= 0 || (image.channels != 3 && image.channels != 4) ||
         image.pixels.size() != size_t(image.width) * image.height * image.channels)
-        throw Error(path + ": cannot write PNG: inconsistent image (" + std::to_string(image.width) +
-                    "x" + std::to_string(image.height) + "x" + std::to_string(image.channels) +
-                    ", " + std::to_string(image.pixels.size()) + " bytes)");
+        throw Error(path + ": cannot write PNG: inconsistent image (" +
+                    std::to_string(image.width) + "x" + std::to_string(image.height) + "x" +
+                    std::to_string(image.channels) + ", " + std::to_string(image.pixels.size()) +
+                    " bytes)");
     writeFileAtomically(path, [&](const std::string& tmpPath) {
         png_image png;
         std::memset(&png, 0, sizeof(png));

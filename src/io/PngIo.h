@@ -14,7 +14,7 @@ namespace handvdb {
 struct PngImage {
     int width = 0;
     int height = 0;
-    int channels = 3; ///< 3 (RGB) or 4 (RGBA)
+    int channels = 3;            ///< 3 (RGB) or 4 (RGBA)
     std::vector<uint8_t> pixels; ///< width * height * channels bytes
 
     uint8_t* at(int x, int y) { return &pixels[(size_t(y) * width + x) * channels]; }

@@ -1,9 +1,9 @@
 #include "io/RigFile.h"
 
 #include "io/AnatomyFile.h"
-#include "io/SkinLayoutJson.h"
 #include "io/AtomicFile.h"
 #include "io/JsonUtil.h"
+#include "io/SkinLayoutJson.h"
 
 namespace handvdb {
 

@@ -35,7 +35,8 @@ double parseFinite(const std::string& token, const std::string& path, size_t lin
 double parseCoordinate(const std::string& token, const std::string& path, size_t line) {
     const double v = parseFinite(token, path, line);
     if (std::abs(v) > kMaxCoordinateMm)
-        throw Error(where(path, line) + "coordinate " + token + " is beyond 1e6 mm (not a hand in mm)");
+        throw Error(where(path, line) + "coordinate " + token +
+                    " is beyond 1e6 mm (not a hand in mm)");
     return v;
 }
 
@@ -89,7 +90,8 @@ std::vector<NamedMesh> readSkeletonObj(const std::string& path) {
         } else if (tag == "o" || tag == "g") {
             std::string name;
             std::getline(ls >> std::ws, name);
-            while (!name.empty() && std::isspace((unsigned char)name.back())) name.pop_back();
+            while (!name.empty() && std::isspace((unsigned char)name.back()))
+                name.pop_back();
             if (name.empty()) throw Error(where(path, lineNo) + "'" + tag + "' without a name");
             group = name;
             declaredAt.emplace(name, lineNo);
@@ -177,9 +179,8 @@ void writeSkeletonObj(const std::vector<NamedMesh>& bones, const std::string& pa
     size_t base = 1;
     for (const NamedMesh& bone : bones) {
         const TriangleMesh& m = bone.mesh;
-        const std::vector<Vec3> normals = m.normals.size() == m.vertices.size()
-                                              ? m.normals
-                                              : areaWeightedNormals(m);
+        const std::vector<Vec3> normals =
+            m.normals.size() == m.vertices.size() ? m.normals : areaWeightedNormals(m);
         text += "o " + bone.name + "\ng " + bone.name + "\n";
         for (const Vec3& v : m.vertices) {
             std::snprintf(buf, sizeof buf, "v %.4f %.4f %.4f\n", v.x(), v.y(), v.z());
@@ -250,7 +251,8 @@ TriangleMesh readStl(const std::string& path) {
             std::istringstream ls(line);
             std::string tag;
             if (!(ls >> tag)) continue;
-            if (tag == "solid") sawSolid = true;
+            if (tag == "solid")
+                sawSolid = true;
             else if (tag == "vertex") {
                 std::string a, b, c;
                 if (!(ls >> a >> b >> c))
@@ -260,8 +262,8 @@ TriangleMesh readStl(const std::string& path) {
                                                parseCoordinate(c, path, lineNo))));
             } else if (tag == "endloop") {
                 if (facet.size() != 3)
-                    throw Error(where(path, lineNo) + "facet with " +
-                                std::to_string(facet.size()) + " vertices (STL needs 3)");
+                    throw Error(where(path, lineNo) + "facet with " + std::to_string(facet.size()) +
+                                " vertices (STL needs 3)");
                 mesh.triangles.push_back({facet[0], facet[1], facet[2]});
                 facet.clear();
             }
@@ -289,7 +291,8 @@ std::vector<NamedMesh> readSkeleton(const std::string& path) {
         if (files.empty()) throw Error(path + ": folder holds no .stl files");
         std::sort(files.begin(), files.end());
         std::vector<NamedMesh> bones;
-        for (const fs::path& f : files) bones.push_back({f.stem().string(), readStl(f.string())});
+        for (const fs::path& f : files)
+            bones.push_back({f.stem().string(), readStl(f.string())});
         return bones;
     }
     if (!fs::exists(path, ec)) throw Error(path + ": no such file or folder");
@@ -315,8 +318,7 @@ void weldVertices(TriangleMesh& mesh, double toleranceMm) {
     for (size_t i = 0; i < mesh.vertices.size(); ++i) {
         const Vec3& p = mesh.vertices[i];
         // Cells wrap around in the 21-bit key; clamping first keeps the cast defined.
-        const Eigen::Vector3i c =
-            (p / cell).array().floor().max(-1e9).min(1e9).cast<int>();
+        const Eigen::Vector3i c = (p / cell).array().floor().max(-1e9).min(1e9).cast<int>();
         long found = -1;
         for (int dx = -1; dx <= 1 && found < 0; ++dx)
             for (int dy = -1; dy <= 1 && found < 0; ++dy)

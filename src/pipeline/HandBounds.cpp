@@ -11,8 +11,8 @@ Aabb handViewBounds(const Rig& rig, const std::vector<Rigid>& worldFromBone,
     if (frame != "hand" && frame != "all")
         throw Error("unknown frame '" + frame + "'; use hand or all");
     if (worldFromBone.size() != rig.bones.size())
-        throw Error("handViewBounds: " + std::to_string(worldFromBone.size()) +
-                    " transforms for " + std::to_string(rig.bones.size()) + " bones");
+        throw Error("handViewBounds: " + std::to_string(worldFromBone.size()) + " transforms for " +
+                    std::to_string(rig.bones.size()) + " bones");
     Aabb box;
     Vec3 distal = rig.hand.distal;
     const bool haveAxis = distal.norm() > 0.5;

@@ -7,12 +7,20 @@
 namespace handvdb {
 
 namespace {
-double tanHalfFovY(const Camera& c) { return std::tan(0.5 * c.fovYDegrees * kPi / 180.0); }
+double tanHalfFovY(const Camera& c) {
+    return std::tan(0.5 * c.fovYDegrees * kPi / 180.0);
+}
 } // namespace
 
-Vec3 Camera::forward() const { return (target - eye).normalized(); }
-Vec3 Camera::right() const { return forward().cross(up).normalized(); }
-Vec3 Camera::imageUp() const { return right().cross(forward()).normalized(); }
+Vec3 Camera::forward() const {
+    return (target - eye).normalized();
+}
+Vec3 Camera::right() const {
+    return forward().cross(up).normalized();
+}
+Vec3 Camera::imageUp() const {
+    return right().cross(forward()).normalized();
+}
 
 Vec3 Camera::rayDirection(double px, double py) const {
     const double th = tanHalfFovY(*this);
@@ -67,7 +75,8 @@ Vec3 cameraPresetDirection(const std::string& name) {
     if (name == "ulnar") return Vec3(-1, 0, 0);
     if (name == "three-quarter") return Vec3(0.6, 0.25, -0.75).normalized();
     std::string names;
-    for (const auto& n : cameraPresetNames()) names += (names.empty() ? "" : ", ") + n;
+    for (const auto& n : cameraPresetNames())
+        names += (names.empty() ? "" : ", ") + n;
     throw Error("unknown view '" + name + "' (valid: " + names + ")");
 }
 

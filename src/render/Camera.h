@@ -13,12 +13,12 @@
 namespace handvdb {
 
 struct Camera {
-    Vec3 eye = Vec3(0, 0, -100);  ///< mm
-    Vec3 target = Vec3::Zero();   ///< mm, seen at the image centre
-    Vec3 up = Vec3(0, -1, 0);     ///< world direction shown as "up" in the image
-    double fovYDegrees = 30.0;    ///< full vertical field of view
-    int width = 512;              ///< pixels
-    int height = 512;             ///< pixels
+    Vec3 eye = Vec3(0, 0, -100); ///< mm
+    Vec3 target = Vec3::Zero();  ///< mm, seen at the image centre
+    Vec3 up = Vec3(0, -1, 0);    ///< world direction shown as "up" in the image
+    double fovYDegrees = 30.0;   ///< full vertical field of view
+    int width = 512;             ///< pixels
+    int height = 512;            ///< pixels
 
     /// Unit viewing direction (eye towards target).
     Vec3 forward() const;

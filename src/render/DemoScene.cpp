@@ -17,7 +17,9 @@ Aabb SpherePrimitive::bounds() const {
     return b.dilated(radius_ + margin_);
 }
 
-double SpherePrimitive::value(const Vec3& p) const { return (p - center_).norm() - radius_; }
+double SpherePrimitive::value(const Vec3& p) const {
+    return (p - center_).norm() - radius_;
+}
 
 Vec3 SpherePrimitive::gradient(const Vec3& p) const {
     const Vec3 d = p - center_;
@@ -76,9 +78,9 @@ std::vector<OrganField> fingerDemoOrgans() {
     // segment, like the curve segments of the real tendons.
     for (int k = 0; k < 3; ++k) {
         const double r = boneRadius[k];
-        tendons.push_back(capsule(joints[k] + Vec3(0, 0, -(r + 1.6)),
-                                  joints[k + 1] + Vec3(0, 0, -(boneRadius[std::min(k + 1, 2)] + 1.6)),
-                                  0.8));
+        tendons.push_back(
+            capsule(joints[k] + Vec3(0, 0, -(r + 1.6)),
+                    joints[k + 1] + Vec3(0, 0, -(boneRadius[std::min(k + 1, 2)] + 1.6)), 0.8));
         tendons.push_back(capsule(joints[k] + Vec3(0, 0, r + 1.4),
                                   joints[k + 1] + Vec3(0, 0, boneRadius[std::min(k + 1, 2)] + 1.4),
                                   0.8));
@@ -88,9 +90,10 @@ std::vector<OrganField> fingerDemoOrgans() {
     // Skin: one region per phalanx plus a tip ball.
     const double skinRadius[3] = {9.5, 8.0, 6.8};
     for (int k = 0; k < 3; ++k)
-        skin.push_back(capsule(joints[k] + Vec3(0, 2.0 * (k == 0), 0), joints[k + 1], skinRadius[k]));
-    return {OrganField("bone", bones), OrganField("tendon", tendons),
-            OrganField("muscle", muscles), OrganField("skin", skin)};
+        skin.push_back(
+            capsule(joints[k] + Vec3(0, 2.0 * (k == 0), 0), joints[k + 1], skinRadius[k]));
+    return {OrganField("bone", bones), OrganField("tendon", tendons), OrganField("muscle", muscles),
+            OrganField("skin", skin)};
 }
 
 openvdb::FloatGrid::Ptr denseLevelSet(const OrganField& field, double voxelSize,
@@ -120,7 +123,8 @@ openvdb::FloatGrid::Ptr denseLevelSet(const OrganField& field, double voxelSize,
             }
         slabs[size_t(z - lo.z())] = slab;
     });
-    for (auto& slab : slabs) grid->tree().merge(slab->tree());
+    for (auto& slab : slabs)
+        grid->tree().merge(slab->tree());
     // Inside voxels off the band get -background from the band's signs.
     openvdb::tools::signedFloodFill(grid->tree());
     openvdb::tools::pruneLevelSet(grid->tree());

@@ -12,7 +12,8 @@
 namespace handvdb {
 
 // Named rather than anonymous: EmbreeScene::Impl holds these types, and a class with external
-// linkage must not hold members of an anonymous namespace (GCC -Wsubobject-linkage in unity builds).
+// linkage must not hold members of an anonymous namespace (GCC -Wsubobject-linkage in unity
+// builds).
 namespace embree_detail {
 
 /// A mesh organ, referenced (not copied) from the scene, plus what the renderer needs on top:

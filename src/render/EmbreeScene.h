@@ -13,11 +13,11 @@
 namespace handvdb {
 
 struct SurfaceHit {
-    double t = 0.0;          ///< mm along the unit ray direction
-    int organ = -1;          ///< index into RenderScene::organs, -1 on miss
-    Vec3 normal = Vec3::Zero();      ///< unit shading normal, outward
-    Vec3 faceNormal = Vec3::Zero();  ///< unit geometric normal, outward
-    bool frontFacing = true; ///< the ray enters the organ here
+    double t = 0.0;                 ///< mm along the unit ray direction
+    int organ = -1;                 ///< index into RenderScene::organs, -1 on miss
+    Vec3 normal = Vec3::Zero();     ///< unit shading normal, outward
+    Vec3 faceNormal = Vec3::Zero(); ///< unit geometric normal, outward
+    bool frontFacing = true;        ///< the ray enters the organ here
     explicit operator bool() const { return organ >= 0; }
 };
 

@@ -56,8 +56,8 @@ PngImage diffImage(const RenderImage& a, const RenderImage& b, double depthScale
         const bool ca = a.organ[i] >= 0, cb = b.organ[i] >= 0;
         uint8_t* p = &png.pixels[3 * i];
         if (ca && cb) {
-            const double f = std::min(1.0, std::abs(a.depth[i] - b.depth[i]) /
-                                               std::max(depthScaleMm, 1e-12));
+            const double f =
+                std::min(1.0, std::abs(a.depth[i] - b.depth[i]) / std::max(depthScaleMm, 1e-12));
             p[0] = p[1] = p[2] = uint8_t(std::lround(190.0 * (1.0 - f)));
         } else if (ca) {
             p[0] = 230, p[1] = 30, p[2] = 30;

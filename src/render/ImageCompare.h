@@ -11,10 +11,10 @@
 namespace handvdb {
 
 struct ImageComparison {
-    size_t pixels = 0;       ///< width * height
+    size_t pixels = 0; ///< width * height
     size_t coveredA = 0;
     size_t coveredB = 0;
-    size_t coveredBoth = 0;  ///< covered in both
+    size_t coveredBoth = 0; ///< covered in both
     size_t coveredOnlyA = 0;
     size_t coveredOnlyB = 0;
     size_t organMismatch = 0; ///< covered in both, first surface of a different organ index

@@ -58,9 +58,8 @@ struct Tracer {
             // Cosine-weighted hemisphere direction.
             const double u1 = rng.next(), u2 = rng.next();
             const double r = std::sqrt(u1), phi = 2.0 * kPi * u2;
-            const Vec3 d =
-                (r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(1.0 - u1) * n)
-                    .normalized();
+            const Vec3 d = (r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(1.0 - u1) * n)
+                               .normalized();
             if (!embree.occluded(p, d, 0.0, options.aoRadius, EmbreeScene::kShadowMask)) ++open;
         }
         return double(open) / options.aoSamples;
@@ -85,11 +84,10 @@ struct Tracer {
             if (organ.opacity <= 0.0) continue;
             const Vec3 p = eye + hit.t * dir;
             const Vec3 off = p + kSurfaceEpsilon * hit.faceNormal;
-            const double key =
-                options.shadows &&
-                        embree.occluded(off, lights.keyDirection, 0.0, kInf, EmbreeScene::kShadowMask)
-                    ? 0.0
-                    : 1.0;
+            const double key = options.shadows && embree.occluded(off, lights.keyDirection, 0.0,
+                                                                  kInf, EmbreeScene::kShadowMask)
+                                   ? 0.0
+                                   : 1.0;
             const double ambient = ambientVisibility(off, hit.normal, rng);
             const Vec3 c = shadeSurface(organ.color, hit.normal, -dir, lights, key, ambient);
             color += transmittance * organ.opacity * c;
@@ -103,8 +101,7 @@ struct Tracer {
 
 RenderImage renderScene(const RenderScene& scene, const Camera& camera,
                         const RenderOptions& options) {
-    if (camera.width <= 0 || camera.height <= 0)
-        throw Error("render: image size must be positive");
+    if (camera.width <= 0 || camera.height <= 0) throw Error("render: image size must be positive");
     if (options.supersampling < 1 || options.supersampling > 8)
         throw Error("render: supersampling must be in 1..8, got " +
                     std::to_string(options.supersampling));
@@ -141,8 +138,8 @@ RenderImage renderScene(const RenderScene& scene, const Camera& camera,
                         SurfaceHit first;
                         Vec3 color = Vec3::Zero();
                         if (s == 1) {
-                            color = tracer.trace(camera.eye,
-                                                 camera.rayDirection(x + 0.5, y + 0.5), rng, &first);
+                            color = tracer.trace(camera.eye, camera.rayDirection(x + 0.5, y + 0.5),
+                                                 rng, &first);
                         } else {
                             // The centre ray alone decides depth and organ, so that they do not
                             // depend on the supersampling.
@@ -165,7 +162,8 @@ RenderImage renderScene(const RenderScene& scene, const Camera& camera,
                                         rng, nullptr);
                             color /= double(s * s);
                         }
-                        for (int c = 0; c < 3; ++c) image.rgb[3 * i + c] = unitToByte(color[c]);
+                        for (int c = 0; c < 3; ++c)
+                            image.rgb[3 * i + c] = unitToByte(color[c]);
                         if (first) {
                             image.depth[i] = first.t;
                             image.organ[i] = first.organ;
@@ -201,7 +199,8 @@ PngImage toPngImage(const RenderImage& image, bool alpha) {
     }
     png.pixels.resize(size_t(image.width) * image.height * 4);
     for (size_t i = 0; i < size_t(image.width) * image.height; ++i) {
-        for (int c = 0; c < 3; ++c) png.pixels[4 * i + c] = image.rgb[3 * i + c];
+        for (int c = 0; c < 3; ++c)
+            png.pixels[4 * i + c] = image.rgb[3 * i + c];
         png.pixels[4 * i + 3] = image.organ[i] >= 0 ? 255 : 0;
     }
     return png;

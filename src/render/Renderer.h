@@ -14,14 +14,14 @@
 namespace handvdb {
 
 struct RenderOptions {
-    FieldMarchOptions march;  ///< root finding for field organs (min/max step, tolerance)
-    int aoSamples = 8;        ///< ambient-occlusion rays per shaded point; 0 turns AO off
-    double aoRadius = 8.0;    ///< mm; occluders farther than this do not darken
-    bool shadows = true;      ///< a shadow ray towards the key light
-    int maxLayers = 8;        ///< surfaces composited per pixel through semi-transparent organs
-    int supersampling = 1;    ///< n x n colour samples per pixel (depth and organ: pixel centre)
+    FieldMarchOptions march; ///< root finding for field organs (min/max step, tolerance)
+    int aoSamples = 8;       ///< ambient-occlusion rays per shaded point; 0 turns AO off
+    double aoRadius = 8.0;   ///< mm; occluders farther than this do not darken
+    bool shadows = true;     ///< a shadow ray towards the key light
+    int maxLayers = 8;       ///< surfaces composited per pixel through semi-transparent organs
+    int supersampling = 1;   ///< n x n colour samples per pixel (depth and organ: pixel centre)
     Vec3 background = Vec3(0.45, 0.45, 0.46); ///< neutral grey, display RGB in [0, 1]
-    bool progress = false;    ///< progress bar on stderr, shown only when stderr is a terminal
+    bool progress = false; ///< progress bar on stderr, shown only when stderr is a terminal
 };
 
 /// Rendered colour plus, per pixel centre ray, the first front-facing surface (whatever its

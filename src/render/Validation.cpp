@@ -83,21 +83,21 @@ void writeValidation(const std::string& dir, const std::vector<OrganValidation>&
         writePng(stem + "_diff.png",
                  diffImage(v.meshImage, v.fieldImage, context.diffDepthScaleMm));
         const ImageComparison& c = v.comparison;
-        list.push_back({{"organ", v.organ},
-                        {"view", v.view},
-                        {"width", v.meshImage.width},
-                        {"height", v.meshImage.height},
-                        {"covered_mesh", c.coveredA},
-                        {"covered_field", c.coveredB},
-                        {"covered_both", c.coveredBoth},
-                        {"only_mesh", c.coveredOnlyA},
-                        {"only_field", c.coveredOnlyB},
-                        {"organ_mismatch", c.organMismatch},
-                        {"silhouette_mismatch_percent_of_union", c.silhouetteMismatchPercent},
-                        {"silhouette_mismatch_percent_of_image",
-                         c.silhouetteMismatchPercentOfImage},
-                        {"mean_depth_difference_mm", c.meanDepthDifference},
-                        {"max_depth_difference_mm", c.maxDepthDifference}});
+        list.push_back(
+            {{"organ", v.organ},
+             {"view", v.view},
+             {"width", v.meshImage.width},
+             {"height", v.meshImage.height},
+             {"covered_mesh", c.coveredA},
+             {"covered_field", c.coveredB},
+             {"covered_both", c.coveredBoth},
+             {"only_mesh", c.coveredOnlyA},
+             {"only_field", c.coveredOnlyB},
+             {"organ_mismatch", c.organMismatch},
+             {"silhouette_mismatch_percent_of_union", c.silhouetteMismatchPercent},
+             {"silhouette_mismatch_percent_of_image", c.silhouetteMismatchPercentOfImage},
+             {"mean_depth_difference_mm", c.meanDepthDifference},
+             {"max_depth_difference_mm", c.maxDepthDifference}});
     }
     nlohmann::json ctx = {{"rig", context.rig},
                           {"pose", context.pose.empty() ? std::string("rest") : context.pose},

@@ -29,9 +29,9 @@ std::vector<OrganValidation> validateRenders(const std::vector<OrganField>& fiel
 
 /// What a validation run was made from, written into its reports.
 struct ValidationContext {
-    std::string rig;          ///< rig file (or any label of the source)
-    std::string pose;         ///< pose file; empty = rest pose
-    double voxelSizeMm = 0;   ///< grid the meshes were sampled at; 0 = unknown
+    std::string rig;        ///< rig file (or any label of the source)
+    std::string pose;       ///< pose file; empty = rest pose
+    double voxelSizeMm = 0; ///< grid the meshes were sampled at; 0 = unknown
     /// Depth difference (mm) at which the diff image turns black where both renders cover.
     double diffDepthScaleMm = 0.1;
 };

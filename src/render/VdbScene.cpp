@@ -12,7 +12,9 @@
 
 namespace handvdb {
 
-std::vector<std::string> standardOrganNames() { return {"bone", "tendon", "muscle", "skin"}; }
+std::vector<std::string> standardOrganNames() {
+    return {"bone", "tendon", "muscle", "skin"};
+}
 
 RenderScene loadVdbScene(const std::string& path, const std::vector<std::string>& organs,
                          double skinOpacity) {
@@ -27,13 +29,15 @@ RenderScene loadVdbScene(const std::string& path, const std::vector<std::string>
     std::vector<std::string> wanted;
     try {
         file.open();
-        for (auto it = file.beginName(); it != file.endName(); ++it) present.push_back(*it);
+        for (auto it = file.beginName(); it != file.endName(); ++it)
+            present.push_back(*it);
         wanted = organs;
         if (wanted.empty())
             for (const auto& name : standardOrganNames())
                 if (file.hasGrid(name)) wanted.push_back(name);
         std::string list;
-        for (const auto& n : present) list += (list.empty() ? "" : ", ") + n;
+        for (const auto& n : present)
+            list += (list.empty() ? "" : ", ") + n;
         if (wanted.empty())
             throw Error(path + ": no organ grid (bone, tendon, muscle, skin) in the file (has: " +
                         (list.empty() ? std::string("nothing") : list) + ")");

@@ -10,13 +10,16 @@ namespace handvdb {
 PrincipalAxes principalAxes(const std::vector<Vec3>& points) {
     PrincipalAxes pa;
     if (points.empty()) return pa;
-    for (const Vec3& p : points) pa.centroid += p;
+    for (const Vec3& p : points)
+        pa.centroid += p;
     pa.centroid /= double(points.size());
     Mat3 cov = Mat3::Zero();
-    for (const Vec3& p : points) cov += (p - pa.centroid) * (p - pa.centroid).transpose();
+    for (const Vec3& p : points)
+        cov += (p - pa.centroid) * (p - pa.centroid).transpose();
     const Eigen::SelfAdjointEigenSolver<Mat3> eig(cov);
     // Eigen sorts ascending; we want the longest axis first.
-    for (int i = 0; i < 3; ++i) pa.axes.col(i) = eig.eigenvectors().col(2 - i);
+    for (int i = 0; i < 3; ++i)
+        pa.axes.col(i) = eig.eigenvectors().col(2 - i);
     if (pa.axes.determinant() < 0) pa.axes.col(2) = -pa.axes.col(2);
     for (int i = 0; i < 3; ++i) {
         double lo = 1e300, hi = -1e300;
@@ -39,7 +42,8 @@ std::vector<BoneContact> findBoneContacts(const std::vector<NamedMesh>& bones,
     };
     auto key = [](const Eigen::Vector3i& c) {
         return (uint64_t(uint32_t(c.x() + (1 << 20))) << 42) ^
-               (uint64_t(uint32_t(c.y() + (1 << 20))) << 21) ^ uint64_t(uint32_t(c.z() + (1 << 20)));
+               (uint64_t(uint32_t(c.y() + (1 << 20))) << 21) ^
+               uint64_t(uint32_t(c.z() + (1 << 20)));
     };
     struct Entry {
         uint32_t bone, vertex;
@@ -71,7 +75,8 @@ std::vector<BoneContact> findBoneContacts(const std::vector<NamedMesh>& bones,
         }
     }
     std::vector<BoneContact> out;
-    for (auto& [k, v] : best) out.push_back(v);
+    for (auto& [k, v] : best)
+        out.push_back(v);
     return out;
 }
 

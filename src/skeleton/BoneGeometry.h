@@ -16,7 +16,9 @@ struct PrincipalAxes {
     Mat3 axes = Mat3::Identity(); ///< columns: unit axes, longest first, right-handed
     Vec3 extents = Vec3::Zero();  ///< lengths along axes (mm), descending
     /// Longest extent over the mean of the other two: ~1 for a block, > 2 for a long bone.
-    double elongation() const { return extents[0] / std::max(0.5 * (extents[1] + extents[2]), 1e-9); }
+    double elongation() const {
+        return extents[0] / std::max(0.5 * (extents[1] + extents[2]), 1e-9);
+    }
 };
 
 /// @brief PCA of the vertex positions.
@@ -24,8 +26,8 @@ PrincipalAxes principalAxes(const std::vector<Vec3>& points);
 
 /// @brief Closest approach of two bones (vertex to vertex), mm.
 struct BoneContact {
-    size_t a = 0, b = 0;        ///< bone indices, a < b
-    double distanceMm = 0;      ///< minimum vertex-vertex distance
+    size_t a = 0, b = 0;         ///< bone indices, a < b
+    double distanceMm = 0;       ///< minimum vertex-vertex distance
     Vec3 pointMm = Vec3::Zero(); ///< midpoint of the closest pair
 };
 

@@ -13,8 +13,12 @@ namespace {
 
 constexpr double kJointGapMm = 0.6; ///< cartilage stand-in between articulating bones
 
-double radians(double degrees) { return degrees * kPi / 180.0; }
-double lerp(double a, double b, double t) { return a + (b - a) * t; }
+double radians(double degrees) {
+    return degrees * kPi / 180.0;
+}
+double lerp(double a, double b, double t) {
+    return a + (b - a) * t;
+}
 
 /// Right-handed-free bone frame: origin at the base (s = 0), axis towards the distal end,
 /// dorsal = local +z, lateral = dorsal x axis (radial for a finger ray seen in the MyoHand frame).
@@ -54,17 +58,17 @@ BoneFrame rotatedFrame(const BoneFrame& f, const Mat3& r) {
 
 /// Shape of one long bone, all in mm in its own frame (s = 0 at the most proximal point).
 struct LongBoneSpec {
-    double length = 40.0;       ///< axial extent, base to tip
-    double socketRadius = 0.0;  ///< sagittal radius of the concave base; 0: flat base
-    double socketKx = 1.0;      ///< width/depth of the socket (matches the parent's head)
-    double rimRadius = 0.0;     ///< half-depth at the socket rim
-    double baseRadius = 5.0;    ///< half-depth of the flared base
-    double baseKx = 1.3;        ///< half-width / half-depth at the base
-    double baseCorner = 1.2;    ///< fillet radius of the base edge
-    double waistRadius = 3.0;   ///< half-depth at the narrowest point of the shaft
+    double length = 40.0;      ///< axial extent, base to tip
+    double socketRadius = 0.0; ///< sagittal radius of the concave base; 0: flat base
+    double socketKx = 1.0;     ///< width/depth of the socket (matches the parent's head)
+    double rimRadius = 0.0;    ///< half-depth at the socket rim
+    double baseRadius = 5.0;   ///< half-depth of the flared base
+    double baseKx = 1.3;       ///< half-width / half-depth at the base
+    double baseCorner = 1.2;   ///< fillet radius of the base edge
+    double waistRadius = 3.0;  ///< half-depth at the narrowest point of the shaft
     double waistKx = 1.4;
-    double waistAt = 0.55; ///< waist position as a fraction of the shaft (base corner to neck)
-    double bow = 0.5;      ///< dorsal bow of the shaft midpoint (palmar concavity)
+    double waistAt = 0.55;   ///< waist position as a fraction of the shaft (base corner to neck)
+    double bow = 0.5;        ///< dorsal bow of the shaft midpoint (palmar concavity)
     double headRadius = 3.5; ///< sagittal radius of the distal condyle (or tuft half-depth)
     double headKx = 1.35;    ///< width/depth of the head (or tuft)
     bool tuft = false;       ///< distal phalanx: a flattened tuft instead of a condylar head
@@ -183,7 +187,8 @@ std::vector<MeridianPoint> resampleMeridian(const std::vector<MeridianPoint>& m,
     size_t j = 0;
     for (int k = 0; k <= rings + 1; ++k) {
         const double target = acc.back() * double(k) / (rings + 1);
-        while (j + 2 < m.size() && acc[j + 1] < target) ++j;
+        while (j + 2 < m.size() && acc[j + 1] < target)
+            ++j;
         const double span = acc[j + 1] - acc[j];
         const double t = span > 0.0 ? std::clamp((target - acc[j]) / span, 0.0, 1.0) : 0.0;
         out.push_back({lerp(m[j].s, m[j + 1].s, t), lerp(m[j].r, m[j + 1].r, t),
@@ -206,7 +211,8 @@ double meridianLength(const std::vector<MeridianPoint>& m) {
 /// identically), then sets outward area-weighted normals.
 void finishMesh(TriangleMesh& mesh) {
     if (meshVolume(mesh) < 0.0)
-        for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+        for (auto& t : mesh.triangles)
+            std::swap(t[1], t[2]);
     const uint32_t unset = std::numeric_limits<uint32_t>::max();
     std::vector<uint32_t> newIndex(mesh.vertices.size(), unset);
     std::vector<Vec3> vertices;
@@ -272,9 +278,9 @@ TriangleMesh longBoneMesh(const LongBoneSpec& spec, const BoneFrame& frame, int 
 // Carpals: superellipsoids on a cube-sphere grid, with radial bumps and dents, a bend and a taper.
 
 struct RadialBump {
-    Vec3 direction;    ///< local, towards the bump
-    double width;      ///< angular width (radians)
-    double height;     ///< relative radial change (negative: a dent)
+    Vec3 direction; ///< local, towards the bump
+    double width;   ///< angular width (radians)
+    double height;  ///< relative radial change (negative: a dent)
 };
 
 struct CarpalSpec {
@@ -431,7 +437,8 @@ class DirectionalRayCaster {
 };
 
 void translateMesh(TriangleMesh& mesh, const Vec3& t) {
-    for (Vec3& v : mesh.vertices) v += t;
+    for (Vec3& v : mesh.vertices)
+        v += t;
 }
 
 /// Moves `moving` along `direction` until its gap (measured along the direction) to the nearest
@@ -442,12 +449,14 @@ Vec3 slideUntilContact(TriangleMesh& moving, const Vec3& direction,
     double travel = std::numeric_limits<double>::infinity();
     {
         const DirectionalRayCaster caster(obstacles, d);
-        for (const Vec3& p : moving.vertices) travel = std::min(travel, caster.firstHit(p, 1.0));
+        for (const Vec3& p : moving.vertices)
+            travel = std::min(travel, caster.firstHit(p, 1.0));
     }
     {
         const DirectionalRayCaster caster({&moving}, d);
         for (const TriangleMesh* m : obstacles)
-            for (const Vec3& p : m->vertices) travel = std::min(travel, caster.firstHit(p, -1.0));
+            for (const Vec3& p : m->vertices)
+                travel = std::min(travel, caster.firstHit(p, -1.0));
     }
     if (!std::isfinite(travel)) throw Error("default hand: a bone slid past its neighbours");
     Vec3 t = (travel - gap) * d;
@@ -617,7 +626,8 @@ struct Builder {
 
     std::vector<const TriangleMesh*> placed(const std::vector<std::string>& names) const {
         std::vector<const TriangleMesh*> out;
-        for (const std::string& n : names) out.push_back(&meshes.at(n));
+        for (const std::string& n : names)
+            out.push_back(&meshes.at(n));
         return out;
     }
     void addContactJoint(const std::string& bone, const std::string& parent) {
@@ -696,7 +706,9 @@ void buildDefaultHand(std::vector<NamedMesh>& bones, std::vector<DefaultHandJoin
     // --- Carpals. -----------------------------------------------------------------------------
     const Mat3 identity = Mat3::Identity();
     auto carpal = [&](const std::string& name, const CarpalSpec& spec, const Vec3& centre,
-                      const Mat3& rotation) { hb.meshes[name] = carpalMesh(spec, centre, rotation); };
+                      const Mat3& rotation) {
+        hb.meshes[name] = carpalMesh(spec, centre, rotation);
+    };
     auto slide = [&](const std::string& name, const Vec3& dir,
                      const std::vector<std::string>& against) {
         slideUntilContact(hb.meshes.at(name), dir, hb.placed(against), gap);
@@ -707,8 +719,8 @@ void buildDefaultHand(std::vector<NamedMesh>& bones, std::vector<DefaultHandJoin
                        const std::string& target, const std::vector<std::string>& against) {
         try {
             slideAlongContact(hb.meshes.at(name), hb.meshes.at(contact),
-                              (centreOf(target) - centreOf(name)).normalized(),
-                              hb.placed(against), gap);
+                              (centreOf(target) - centreOf(name)).normalized(), hb.placed(against),
+                              gap);
         } catch (const Error& e) {
             throw Error(std::string(e.what()) + " (" + name + " on " + contact + ")");
         }
@@ -760,8 +772,8 @@ void buildDefaultHand(std::vector<NamedMesh>& bones, std::vector<DefaultHandJoin
         carpal("pisiform", c, Vec3(4.0, -252.0, 6.0), identity);
         slide("pisiform", Vec3::UnitZ(), {"triquetrum", "lunate", "ulna", "radius"});
     }
-    const std::vector<std::string> proximalRow = {"radius", "ulna", "lunate", "scaphoid",
-                                                  "triquetrum", "pisiform"};
+    const std::vector<std::string> proximalRow = {"radius",   "ulna",       "lunate",
+                                                  "scaphoid", "triquetrum", "pisiform"};
     auto withRow = [&](std::vector<std::string> extra) {
         std::vector<std::string> all = proximalRow;
         all.insert(all.end(), extra.begin(), extra.end());
@@ -816,7 +828,7 @@ void buildDefaultHand(std::vector<NamedMesh>& bones, std::vector<DefaultHandJoin
         slide("trapezoid", -Vec3::UnitX(), withRow({"capitate", "hamate", "trapezium"}));
         slideOn("trapezoid", "capitate", "scaphoid", withRow({"capitate", "hamate", "trapezium"}));
     }
-    const std::vector<std::string> carpals = {"scaphoid", "lunate",    "triquetrum", "pisiform",
+    const std::vector<std::string> carpals = {"scaphoid",  "lunate",    "triquetrum", "pisiform",
                                               "trapezium", "trapezoid", "capitate",   "hamate"};
     hb.addContactJoint("scaphoid", "radius");
     hb.addContactJoint("lunate", "radius");
@@ -827,7 +839,8 @@ void buildDefaultHand(std::vector<NamedMesh>& bones, std::vector<DefaultHandJoin
     hb.addContactJoint("capitate", "lunate");
     hb.addContactJoint("hamate", "triquetrum");
 
-    // --- Rays. ------------------------------------------------------------------------------------
+    // --- Rays.
+    // ------------------------------------------------------------------------------------
     struct RayLayout {
         std::string carpal;
         Vec3 baseCentre; // metacarpal base centre before it is slid onto its carpal
@@ -858,16 +871,18 @@ void buildDefaultHand(std::vector<NamedMesh>& bones, std::vector<DefaultHandJoin
         const bool thumb = ray == 0;
         const int count = thumb ? 2 : 3;
         for (int k = 0; k < count; ++k) {
-            LongBoneSpec spec = k == 0   ? proximalSpec(ray, parent)
+            LongBoneSpec spec = k == 0               ? proximalSpec(ray, parent)
                                 : (k == 1 && !thumb) ? middleSpec(ray, parent)
                                                      : distalSpec(ray, parent);
-            const std::string name = k == 0 ? ppName[ray] : (k == 1 && !thumb) ? mpName[ray]
-                                                                               : dpName[ray];
-            const double flexion = k == 0                ? L.mcpFlexion
+            const std::string name = k == 0               ? ppName[ray]
+                                     : (k == 1 && !thumb) ? mpName[ray]
+                                                          : dpName[ray];
+            const double flexion = k == 0               ? L.mcpFlexion
                                    : (k == 1 && !thumb) ? L.pipFlexion
                                                         : L.dipFlexion;
             const Vec3 centre = parentFrame.toWorld(parent.length - parent.headRadius, 0.0, 0.0);
-            BoneFrame f = rotatedFrame(parentFrame, anatomicalJointRotation(parentFrame, flexion, 0.0));
+            BoneFrame f =
+                rotatedFrame(parentFrame, anatomicalJointRotation(parentFrame, flexion, 0.0));
             const double depth =
                 spec.socketRadius -
                 std::sqrt(spec.socketRadius * spec.socketRadius - spec.rimRadius * spec.rimRadius);
@@ -916,14 +931,15 @@ void buildDefaultHand(std::vector<NamedMesh>& bones, std::vector<DefaultHandJoin
 
     // --- Output in the MyoHand order. -------------------------------------------------------
     const std::vector<std::string> names = {
-        "radius",    "ulna",     "scaphoid", "lunate",   "triquetrum", "pisiform", "trapezium",
-        "trapezoid", "capitate", "hamate",   "1mc",      "2mc",        "3mc",      "4mc",
-        "5mc",       "thumbprox", "thumbdist", "2proxph", "3proxph",   "4proxph",  "5proxph",
-        "2midph",    "3midph",   "4midph",   "5midph",   "2distph",    "3distph",  "4distph",
-        "5distph"};
+        "radius",    "ulna",      "scaphoid", "lunate",    "triquetrum", "pisiform",
+        "trapezium", "trapezoid", "capitate", "hamate",    "1mc",        "2mc",
+        "3mc",       "4mc",       "5mc",      "thumbprox", "thumbdist",  "2proxph",
+        "3proxph",   "4proxph",   "5proxph",  "2midph",    "3midph",     "4midph",
+        "5midph",    "2distph",   "3distph",  "4distph",   "5distph"};
     bones.clear();
     joints.clear();
-    for (const std::string& n : names) bones.push_back({n, std::move(hb.meshes.at(n))});
+    for (const std::string& n : names)
+        bones.push_back({n, std::move(hb.meshes.at(n))});
     for (const std::string& n : names)
         for (const DefaultHandJoint& j : hb.joints)
             if (j.bone == n) joints.push_back(j);

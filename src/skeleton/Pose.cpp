@@ -25,7 +25,9 @@ Pose poseFromJson(const Rig& rig, const nlohmann::json& doc, const std::string& 
         const int b = rig.findJoint(it.key());
         if (b < 0) {
             if (rig.find(it.key()) >= 0)
-                top[it.key()].fail("bone '" + it.key() + "' is rigid (part of the wrist block or forearm) and has no joint");
+                top[it.key()].fail(
+                    "bone '" + it.key() +
+                    "' is rigid (part of the wrist block or forearm) and has no joint");
             unknown += (unknownCount++ ? ", '" : "'") + it.key() + "'";
         }
     }
@@ -66,7 +68,8 @@ std::vector<Rigid> worldFromBone(const Rig& rig, const Pose& pose) {
     // Parents before children: walk up until a finished ancestor, then come back down.
     for (size_t i = 0; i < n; ++i) {
         std::vector<int> chain;
-        for (int b = int(i); b >= 0 && !done[b]; b = rig.bones[b].parent) chain.push_back(b);
+        for (int b = int(i); b >= 0 && !done[b]; b = rig.bones[b].parent)
+            chain.push_back(b);
         for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
             const RigBone& bone = rig.bones[*it];
             Rigid joint = Rigid::Identity();

@@ -4,8 +4,8 @@
 ///
 /// A pose file is a JSON object keyed by joint (the moving bone's name, or "wrist" for the wrist
 /// block): {"2proxph": {"flex": 40, "abd": -10, "twist": 0}, ...}, degrees. flex > 0 curls toward
-/// the palm, abd > 0 moves toward the thumb side, twist turns about the bone's own axis. Joints left
-/// out stay at 0.
+/// the palm, abd > 0 moves toward the thumb side, twist turns about the bone's own axis. Joints
+/// left out stay at 0.
 
 #include "skeleton/Rig.h"
 

@@ -14,10 +14,14 @@ namespace handvdb {
 
 const char* boneKindName(BoneKind kind) {
     switch (kind) {
-    case BoneKind::Forearm: return "forearm";
-    case BoneKind::Carpal: return "carpal";
-    case BoneKind::Metacarpal: return "metacarpal";
-    case BoneKind::Phalanx: return "phalanx";
+    case BoneKind::Forearm:
+        return "forearm";
+    case BoneKind::Carpal:
+        return "carpal";
+    case BoneKind::Metacarpal:
+        return "metacarpal";
+    case BoneKind::Phalanx:
+        return "phalanx";
     }
     return "?";
 }
@@ -40,8 +44,8 @@ constexpr double kNoContact = 1e300;
 
 struct Analysis {
     std::vector<PrincipalAxes> axes;
-    std::vector<std::vector<double>> gap;     // contact distance, kNoContact when apart
-    std::vector<std::vector<Vec3>> gapPoint;  // midpoint of the closest vertex pair
+    std::vector<std::vector<double>> gap;    // contact distance, kNoContact when apart
+    std::vector<std::vector<Vec3>> gapPoint; // midpoint of the closest vertex pair
 };
 
 Analysis analyse(const std::vector<NamedMesh>& bones, double contactDistanceMm) {
@@ -49,7 +53,8 @@ Analysis analyse(const std::vector<NamedMesh>& bones, double contactDistanceMm) 
     const size_t n = bones.size();
     an.gap.assign(n, std::vector<double>(n, kNoContact));
     an.gapPoint.assign(n, std::vector<Vec3>(n, Vec3::Zero()));
-    for (const NamedMesh& b : bones) an.axes.push_back(principalAxes(b.mesh.vertices));
+    for (const NamedMesh& b : bones)
+        an.axes.push_back(principalAxes(b.mesh.vertices));
     for (const BoneContact& c : findBoneContacts(bones, contactDistanceMm)) {
         an.gap[c.a][c.b] = an.gap[c.b][c.a] = c.distanceMm;
         an.gapPoint[c.a][c.b] = an.gapPoint[c.b][c.a] = c.pointMm;
@@ -59,8 +64,8 @@ Analysis analyse(const std::vector<NamedMesh>& bones, double contactDistanceMm) 
 
 // Breadth-first search over contacts inside `members`, from `starts` (depth 1, parent given).
 // Each newly reached bone takes as parent its closest neighbour one level up.
-void growTree(const Analysis& an, const std::vector<int>& members,
-              std::map<int, int>& depth, std::vector<int>& parent) {
+void growTree(const Analysis& an, const std::vector<int>& members, std::map<int, int>& depth,
+              std::vector<int>& parent) {
     for (int level = 1;; ++level) {
         bool grew = false;
         for (int m : members) {
@@ -179,7 +184,8 @@ Rig buildRig(const std::vector<NamedMesh>& bones, const RigOptions& options) {
         size_t most = 0;
         for (int c : shortBones) {
             size_t k = 0;
-            for (int o : shortBones) k += (o != c && an.gap[c][o] < kNoContact);
+            for (int o : shortBones)
+                k += (o != c && an.gap[c][o] < kNoContact);
             if (root < 0 || k > most) root = c, most = k;
         }
         blockRoot = root;
@@ -191,7 +197,8 @@ Rig buildRig(const std::vector<NamedMesh>& bones, const RigOptions& options) {
             if (f != root) parent[f] = root, depth[f] = 1;
         std::vector<int> members = shortBones;
         growTree(an, members, depth, parent);
-        for (int f : forearm) kind[f] = BoneKind::Forearm;
+        for (int f : forearm)
+            kind[f] = BoneKind::Forearm;
         for (int c : shortBones) {
             kind[c] = BoneKind::Carpal;
             if (!depth.count(c))
@@ -213,7 +220,8 @@ Rig buildRig(const std::vector<NamedMesh>& bones, const RigOptions& options) {
             if (!grown.count(d))
                 throw Error("skeleton: bone '" + bones[d].name +
                             "' is not connected to the hand (no bone within " +
-                            std::to_string(options.contactDistanceMm) + " mm of it leads to the wrist)");
+                            std::to_string(options.contactDistanceMm) +
+                            " mm of it leads to the wrist)");
             kind[d] = grown[d] == 1 ? BoneKind::Metacarpal : BoneKind::Phalanx;
         }
     }
@@ -226,7 +234,8 @@ Rig buildRig(const std::vector<NamedMesh>& bones, const RigOptions& options) {
     for (int i = 0; i < n; ++i) {
         if (kind[i] != BoneKind::Phalanx) continue;
         int a = i, hops = 0;
-        while (a >= 0 && kind[a] == BoneKind::Phalanx) a = parent[a], ++hops;
+        while (a >= 0 && kind[a] == BoneKind::Phalanx)
+            a = parent[a], ++hops;
         mcOf[i] = a;
         if (a >= 0) chainLength[a] = std::max(chainLength[a], hops);
     }
@@ -246,7 +255,8 @@ Rig buildRig(const std::vector<NamedMesh>& bones, const RigOptions& options) {
                (an.axes[b].centroid - an.axes[thumbMc].centroid).norm();
     });
     digitOf[thumbMc] = 1;
-    for (int k = 0; k < 4; ++k) digitOf[fingers[k]] = k + 2;
+    for (int k = 0; k < 4; ++k)
+        digitOf[fingers[k]] = k + 2;
     for (int i = 0; i < n; ++i)
         if (kind[i] == BoneKind::Phalanx && mcOf[i] >= 0) digitOf[i] = digitOf[mcOf[i]];
 
@@ -301,8 +311,8 @@ Rig buildRig(const std::vector<NamedMesh>& bones, const RigOptions& options) {
         } else {
             const int p = b.parent;
             const Vec3 contact = an.gapPoint[i][p];
-            b.rotationCenterThreeVertexMm = threeVertexRotationCenter(
-                bones[p].mesh.vertices, contact - an.axes[p].centroid);
+            b.rotationCenterThreeVertexMm =
+                threeVertexRotationCenter(bones[p].mesh.vertices, contact - an.axes[p].centroid);
             const double rho = std::clamp(0.6 * pa.extents[1], 4.0, 10.0);
             // The parent's articular head alone: mixing in the child's concave base pulls the
             // fit toward a small sphere around the contact point.

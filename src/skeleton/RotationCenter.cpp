@@ -10,13 +10,15 @@ Vec3 threeVertexRotationCenter(const std::vector<Vec3>& parentVertices, const Ve
                                double tipDepthMm) {
     const Vec3 u = towardChild.normalized();
     double top = -1e300;
-    for (const Vec3& p : parentVertices) top = std::max(top, p.dot(u));
+    for (const Vec3& p : parentVertices)
+        top = std::max(top, p.dot(u));
     std::vector<Vec3> tip;
     for (const Vec3& p : parentVertices)
         if (p.dot(u) >= top - tipDepthMm) tip.push_back(p);
     const std::vector<size_t> pick = farthestPointSubset(tip, 3);
     Vec3 c = Vec3::Zero();
-    for (size_t i : pick) c += tip[i];
+    for (size_t i : pick)
+        c += tip[i];
     return c / double(std::max<size_t>(pick.size(), 1));
 }
 
@@ -24,7 +26,8 @@ bool fitSphere(const std::vector<Vec3>& points, Vec3& centerOut, double& radiusO
     if (points.size() < 4) return false;
     // |p|^2 = 2 c . p + (r^2 - |c|^2): linear in (c, k).
     Vec3 mean = Vec3::Zero();
-    for (const Vec3& p : points) mean += p;
+    for (const Vec3& p : points)
+        mean += p;
     mean /= double(points.size());
     Eigen::MatrixXd A(points.size(), 4);
     Eigen::VectorXd b(points.size());

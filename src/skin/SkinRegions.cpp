@@ -163,7 +163,9 @@ double skinThicknessMm(const SkinRegion& region, double palmarCosine) {
                            palmarCosine);
 }
 
-double skinThicknessBlendRadiusMm() { return kThicknessBlendRadiusMm; }
+double skinThicknessBlendRadiusMm() {
+    return kThicknessBlendRadiusMm;
+}
 
 std::vector<SkinThickness> skinPointThicknesses(const Rig& rig) {
     const std::vector<SkinControlPoint>& points = rig.skin.points;

@@ -37,7 +37,9 @@ constexpr double kFlopsPerCentreValueAndGradient = 43.0;
 // counted, its Newton step counted).
 constexpr double kFlopsPerCentreSingle = 39.0;
 
-int threadCount() { return tbb::info::default_concurrency(); }
+int threadCount() {
+    return tbb::info::default_concurrency();
+}
 
 // Clock from /proc/cpuinfo's first "cpu MHz" line (GHz); 0 when unreadable.
 double cpuGhz() {
@@ -64,8 +66,12 @@ std::string cpuModel() {
 
 // Peak double-precision FMA throughput of one core for this build (-march=x86-64-v3, AVX2):
 // 2 FMA units x 4 doubles x 2 flops x clock.
-double peakGflopsPerCore() { return 2.0 * 4.0 * 2.0 * cpuGhz(); }
-double peakSingleGflopsPerCore() { return 2.0 * 8.0 * 2.0 * cpuGhz(); }
+double peakGflopsPerCore() {
+    return 2.0 * 4.0 * 2.0 * cpuGhz();
+}
+double peakSingleGflopsPerCore() {
+    return 2.0 * 8.0 * 2.0 * cpuGhz();
+}
 
 // Single-precision FMA throughput of one core measured in this run (GFLOPS): twelve independent
 // chains of 8-wide FMAs, enough to cover the FMA latency on every x86 core with two FMA units.
@@ -160,13 +166,14 @@ std::vector<Vec3> queryPoints(size_t count) {
     std::mt19937 rng(12345);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     std::vector<Vec3> q(count);
-    for (Vec3& p : q) p = Vec3(23.0 * u(rng), 11.0 * u(rng), 9.0 * u(rng));
+    for (Vec3& p : q)
+        p = Vec3(23.0 * u(rng), 11.0 * u(rng), 9.0 * u(rng));
     return q;
 }
 
 bench::Registration fitReg("hrbf_fit", [](const bench::Options& opt, nlohmann::json& out) {
-    const std::vector<size_t> sizes =
-        opt.quick ? std::vector<size_t>{25, 50, 100, 200} : std::vector<size_t>{25, 50, 100, 200, 400, 800};
+    const std::vector<size_t> sizes = opt.quick ? std::vector<size_t>{25, 50, 100, 200}
+                                                : std::vector<size_t>{25, 50, 100, 200, 400, 800};
     std::vector<double> xs, ts;
     nlohmann::json rows = nlohmann::json::array();
     for (size_t n : sizes) {
@@ -175,7 +182,9 @@ bench::Registration fitReg("hrbf_fit", [](const bench::Options& opt, nlohmann::j
         Hrbf h;
         const int repeats = n >= 400 || opt.quick ? 1 : 3;
         const double s = bench::bestSeconds([&] { h = Hrbf::fit(pts, nrm); }, repeats);
-        rows.push_back({{"centres", h.size()}, {"system_size", 4 * h.size() + 4}, {"seconds", s},
+        rows.push_back({{"centres", h.size()},
+                        {"system_size", 4 * h.size() + 4},
+                        {"seconds", s},
                         {"repeats_best_of", repeats}});
         xs.push_back(double(n));
         ts.push_back(s);
@@ -188,12 +197,14 @@ bench::Registration fitReg("hrbf_fit", [](const bench::Options& opt, nlohmann::j
 });
 
 bench::Registration hrbfEvalReg("hrbf_eval", [](const bench::Options& opt, nlohmann::json& out) {
-    const std::vector<size_t> sizes = opt.quick ? std::vector<size_t>{100} : std::vector<size_t>{50, 100, 200, 400};
+    const std::vector<size_t> sizes =
+        opt.quick ? std::vector<size_t>{100} : std::vector<size_t>{50, 100, 200, 400};
     const double peak = peakGflopsPerCore();
     out["cpu_model"] = cpuModel();
     out["cpu_ghz_from_proc_cpuinfo"] = cpuGhz();
     out["assumed_peak_gflops_per_core"] = peak;
-    out["assumed_peak"] = "AVX2 (the build's -march=x86-64-v3): 2 FMA units x 4 doubles x 2 flops x cpu MHz";
+    out["assumed_peak"] =
+        "AVX2 (the build's -march=x86-64-v3): 2 FMA units x 4 doubles x 2 flops x cpu MHz";
     out["flops_per_centre_value"] = kFlopsPerCentreValue;
     out["flops_per_centre_value_and_gradient"] = kFlopsPerCentreValueAndGradient;
     out["flops_per_centre_single_precision_kernel"] = kFlopsPerCentreSingle;
@@ -231,7 +242,12 @@ bench::Registration hrbfEvalReg("hrbf_eval", [](const bench::Options& opt, nlohm
                     }
                 },
                 repeats);
-            sValue = bench::bestSeconds([&] { for (const Vec3& p : q) sink += h.value(p); }, repeats);
+            sValue = bench::bestSeconds(
+                [&] {
+                    for (const Vec3& p : q)
+                        sink += h.value(p);
+                },
+                repeats);
             sBoth = bench::bestSeconds(
                 [&] {
                     for (const Vec3& p : q) {
@@ -244,12 +260,13 @@ bench::Registration hrbfEvalReg("hrbf_eval", [](const bench::Options& opt, nlohm
         std::vector<double> vals(m);
         sParallel = bench::bestSeconds(
             [&] {
-                tbb::parallel_for(tbb::blocked_range<size_t>(0, m, 256), [&](const tbb::blocked_range<size_t>& r) {
-                    for (size_t i = r.begin(); i != r.end(); ++i) {
-                        Vec3 g;
-                        vals[i] = h.valueAndGradient(q[i], g);
-                    }
-                });
+                tbb::parallel_for(tbb::blocked_range<size_t>(0, m, 256),
+                                  [&](const tbb::blocked_range<size_t>& r) {
+                                      for (size_t i = r.begin(); i != r.end(); ++i) {
+                                          Vec3 g;
+                                          vals[i] = h.valueAndGradient(q[i], g);
+                                      }
+                                  });
             },
             repeats);
         const double visits = double(m) * double(h.size());
@@ -293,7 +310,8 @@ void worldSpaceSoup(const std::vector<NamedMesh>& bones, std::vector<openvdb::Ve
         for (const Vec3& v : bone.mesh.vertices)
             points.emplace_back(float(v.x()), float(v.y()), float(v.z()));
         for (const auto& t : bone.mesh.triangles)
-            triangles.emplace_back(base + uint32_t(t[0]), base + uint32_t(t[1]), base + uint32_t(t[2]));
+            triangles.emplace_back(base + uint32_t(t[0]), base + uint32_t(t[1]),
+                                   base + uint32_t(t[2]));
     }
 }
 
@@ -325,14 +343,16 @@ nlohmann::json skeletonBench(const std::vector<NamedMesh>& bones, const bench::O
     out["threads"] = threads;
     out["bones"] = bones.size();
     size_t triangles = 0;
-    for (const NamedMesh& b : bones) triangles += b.mesh.triangles.size();
+    for (const NamedMesh& b : bones)
+        triangles += b.mesh.triangles.size();
     out["mesh_triangles"] = triangles;
 
     Rig rig;
     const int rigRepeats = opt.quick ? 1 : 2;
     const double rigSeconds = bench::bestSeconds([&] { rig = buildRig(bones); }, rigRepeats);
     size_t centres = 0;
-    for (const RigBone& b : rig.bones) centres += b.hrbf.size();
+    for (const RigBone& b : rig.bones)
+        centres += b.hrbf.size();
     out["rig"] = {{"seconds", rigSeconds},
                   {"repeats_best_of", rigRepeats},
                   {"hrbf_centres_total", centres},
@@ -341,7 +361,8 @@ nlohmann::json skeletonBench(const std::vector<NamedMesh>& bones, const bench::O
 
     const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
     std::vector<Rigid> boneFromWorld;
-    for (const Rigid& t : world) boneFromWorld.push_back(t.inverse());
+    for (const Rigid& t : world)
+        boneFromWorld.push_back(t.inverse());
     const std::vector<Vec3> seeds = boneSurfacePoints(rig, world);
 
     std::vector<double> voxelSizes = {2.0, 1.0, 0.5};
@@ -358,15 +379,15 @@ nlohmann::json skeletonBench(const std::vector<NamedMesh>& bones, const bench::O
         const int repeats = opt.quick ? 1 : (h < 0.4 ? 1 : h < 0.9 ? 2 : 3);
         openvdb::FloatGrid::Ptr grid;
         NarrowBandStats stats;
-        const double ours =
-            bench::bestSeconds([&] { grid = sampleNarrowBand(field, seeds, "bone", nb, &stats); }, repeats);
+        const double ours = bench::bestSeconds(
+            [&] { grid = sampleNarrowBand(field, seeds, "bone", nb, &stats); }, repeats);
 
         // The flood alone (no renormalisation): its time, and how wide the band it evaluates is.
         NarrowBandOptions floodOnly = nb;
         floodOnly.renormalize = false;
         NarrowBandStats floodStats;
-        const double floodSeconds =
-            bench::bestSeconds([&] { (void)sampleNarrowBand(field, seeds, "bone", floodOnly, &floodStats); }, 1);
+        const double floodSeconds = bench::bestSeconds(
+            [&] { (void)sampleNarrowBand(field, seeds, "bone", floodOnly, &floodStats); }, 1);
 
         std::vector<openvdb::Vec3s> points;
         std::vector<openvdb::Vec3I> tris;
@@ -374,7 +395,10 @@ nlohmann::json skeletonBench(const std::vector<NamedMesh>& bones, const bench::O
         const auto xf = openvdb::math::Transform::createLinearTransform(h);
         openvdb::FloatGrid::Ptr theirGrid;
         const double theirs = bench::bestSeconds(
-            [&] { theirGrid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*xf, points, tris, 3.0f); },
+            [&] {
+                theirGrid =
+                    openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*xf, points, tris, 3.0f);
+            },
             repeats);
 
         // HRBF centres per field evaluation, averaged over the final band's voxels (the flood
@@ -382,9 +406,11 @@ nlohmann::json skeletonBench(const std::vector<NamedMesh>& bones, const bench::O
         double centreVisits = 0;
         for (auto it = grid->cbeginValueOn(); it; ++it) {
             const openvdb::Coord c = it.getCoord();
-            centreVisits += double(centresVisitedAt(rig, boneFromWorld, margin, Vec3(c.x(), c.y(), c.z()) * h));
+            centreVisits +=
+                double(centresVisitedAt(rig, boneFromWorld, margin, Vec3(c.x(), c.y(), c.z()) * h));
         }
-        const double centresPerEvaluation = centreVisits / double(std::max<size_t>(1, stats.activeVoxels));
+        const double centresPerEvaluation =
+            centreVisits / double(std::max<size_t>(1, stats.activeVoxels));
         size_t oursInside, oursAtBg, theirsInside, theirsAtBg;
         bandCensus(*grid, oursInside, oursAtBg);
         bandCensus(*theirGrid, theirsInside, theirsAtBg);
@@ -401,7 +427,8 @@ nlohmann::json skeletonBench(const std::vector<NamedMesh>& bones, const bench::O
             {"active_voxels_at_background", oursAtBg},
             {"active_voxels_at_background_meshToLevelSet", theirsAtBg},
             {"field_evaluations", stats.fieldEvaluations},
-            {"field_evaluations_per_active_voxel", double(stats.fieldEvaluations) / double(stats.activeVoxels)},
+            {"field_evaluations_per_active_voxel",
+             double(stats.fieldEvaluations) / double(stats.activeVoxels)},
             {"waves", stats.waves},
             {"seconds_ours_without_renormalize", floodSeconds},
             {"active_voxels_before_renormalize", floodStats.activeVoxels},
@@ -409,7 +436,8 @@ nlohmann::json skeletonBench(const std::vector<NamedMesh>& bones, const bench::O
             // Whole sampler time (flood, renormalisation) charged to the HRBF sums: an upper bound.
             {"sampler_ns_per_centre_per_core_upper_bound",
              ours * threads / (double(stats.fieldEvaluations) * centresPerEvaluation) * 1e9},
-            {"microseconds_per_active_voxel_per_core", ours * threads / double(stats.activeVoxels) * 1e6}};
+            {"microseconds_per_active_voxel_per_core",
+             ours * threads / double(stats.activeVoxels) * 1e6}};
         if (h == 0.5) {
             row["level_set_problems"] = levelSetProblems(*grid);
             row["level_set_problems_meshToLevelSet"] = levelSetProblems(*theirGrid);
@@ -436,8 +464,9 @@ bench::Registration myoReg("bone_myohand", [](const bench::Options& opt, nlohman
     out = skeletonBench(readSkeletonObj(opt.dataDir + "/bones.obj"), opt);
 });
 
-bench::Registration defaultReg("bone_default_hand", [](const bench::Options& opt, nlohmann::json& out) {
-    out = skeletonBench(buildDefaultHandSkeleton(), opt);
-});
+bench::Registration defaultReg("bone_default_hand",
+                               [](const bench::Options& opt, nlohmann::json& out) {
+                                   out = skeletonBench(buildDefaultHandSkeleton(), opt);
+                               });
 
 } // namespace

@@ -13,7 +13,8 @@
 namespace {
 using namespace handvdb;
 
-bench::Registration renderRaysReg("render_rays", [](const bench::Options& opt, nlohmann::json& out) {
+bench::Registration renderRaysReg("render_rays", [](const bench::Options& opt,
+                                                    nlohmann::json& out) {
     const auto organs = fingerDemoOrgans();
     RenderScene meshScene, fieldScene;
     size_t triangles = 0, primitives = 0;
@@ -21,7 +22,8 @@ bench::Registration renderRaysReg("render_rays", [](const bench::Options& opt, n
         TriangleMesh mesh = marchingTetrahedra(*denseLevelSet(o, 0.25));
         triangles += mesh.triangles.size();
         primitives += o.primitives().size();
-        meshScene.organs.push_back(meshOrgan(o.name(), std::move(mesh), o.name() == "skin" ? 0.5 : 1.0));
+        meshScene.organs.push_back(
+            meshOrgan(o.name(), std::move(mesh), o.name() == "skin" ? 0.5 : 1.0));
         fieldScene.organs.push_back(fieldOrgan(o.name(), o, o.name() == "skin" ? 0.5 : 1.0));
     }
     const int size = opt.quick ? 128 : 384;
@@ -36,7 +38,8 @@ bench::Registration renderRaysReg("render_rays", [](const bench::Options& opt, n
     out["mesh_triangles"] = triangles;
     out["field_primitives"] = primitives;
     for (auto [name, scene] : {std::pair{"mesh", &meshScene}, std::pair{"field", &fieldScene}}) {
-        // renderScene builds the BVH each call: time the build alone and report ray rates net of it.
+        // renderScene builds the BVH each call: time the build alone and report ray rates net of
+        // it.
         const double tBuild =
             bench::bestSeconds([&] { EmbreeScene embree(*scene, primary.march); }, 3);
         const double tPrimary = bench::bestSeconds([&] { renderScene(*scene, cam, primary); }, 3);

@@ -35,10 +35,14 @@ nlohmann::json skinUpdate(const Rig& rig, const Pose& pose, double voxelMm, Skin
         if (name == "skin") sampleNarrowBand(field, field.surfacePoints(), name, nb, &sampled);
     const double sampleSeconds = secondsSince(t1);
     const size_t solved = stats.refittedRegions.size();
-    return {{"organ_functions_s", buildSeconds},         {"place_points_s", stats.placeSeconds},
-            {"fit_regions_s", stats.fitSeconds},         {"sample_skin_s", sampleSeconds},
-            {"total_s", buildSeconds + sampleSeconds},   {"regions", stats.regions},
-            {"regions_solved", solved},                  {"control_points_kept", stats.keptPoints},
+    return {{"organ_functions_s", buildSeconds},
+            {"place_points_s", stats.placeSeconds},
+            {"fit_regions_s", stats.fitSeconds},
+            {"sample_skin_s", sampleSeconds},
+            {"total_s", buildSeconds + sampleSeconds},
+            {"regions", stats.regions},
+            {"regions_solved", solved},
+            {"control_points_kept", stats.keptPoints},
             {"skin_active_voxels", sampled.activeVoxels}};
 }
 

@@ -30,7 +30,9 @@ struct RenderArgs {
     bool alpha = false;
 };
 
-Vec3 vec3Of(const std::vector<double>& v) { return Vec3(v[0], v[1], v[2]); }
+Vec3 vec3Of(const std::vector<double>& v) {
+    return Vec3(v[0], v[1], v[2]);
+}
 
 void runRender(const RenderArgs& a) {
     if (a.vdb.empty() == a.rig.empty()) throw Error("render: give exactly one of --vdb and --rig");
@@ -44,7 +46,8 @@ void runRender(const RenderArgs& a) {
     if (!a.rig.empty()) {
         rig = readRigFile(a.rig);
         const Pose pose = a.pose.empty() ? restPose(rig) : readPoseFile(rig, a.pose);
-        for (auto& [name, field] : selectOrgans(organFields(rig, pose), splitList(a.organs), "render"))
+        for (auto& [name, field] :
+             selectOrgans(organFields(rig, pose), splitList(a.organs), "render"))
             scene.organs.push_back(fieldOrgan(name, field, name == "skin" ? a.skinOpacity : 1.0));
         bounds = handViewBounds(rig, worldFromBone(rig, pose), a.frame);
     } else {
@@ -60,8 +63,7 @@ void runRender(const RenderArgs& a) {
         const Vec3 up = a.up.empty() ? Vec3(0, -1, 0) : vec3Of(a.up);
         camera = lookAtCamera(vec3Of(a.eye), target, up, a.fov, a.width, a.height);
     } else {
-        if (!a.target.empty() || !a.up.empty())
-            throw Error("render: --target and --up need --eye");
+        if (!a.target.empty() || !a.up.empty()) throw Error("render: --target and --up need --eye");
         camera = cameraPreset(a.view, bounds, a.width, a.height);
     }
     RenderOptions options;
@@ -73,7 +75,8 @@ void runRender(const RenderArgs& a) {
     const RenderImage image = renderScene(scene, camera, options);
     writePng(a.out, toPngImage(image, a.alpha));
     size_t covered = 0;
-    for (int id : image.organ) covered += id >= 0;
+    for (int id : image.organ)
+        covered += id >= 0;
     std::cout << "wrote " << a.out << " (" << image.width << "x" << image.height << ", "
               << (a.eye.empty() ? a.view : std::string("explicit camera")) << ", "
               << scene.organs.size() << " organs, " << 100.0 * covered / image.organ.size()
@@ -85,30 +88,40 @@ void runRender(const RenderArgs& a) {
 void addRenderCommand(CLI::App& app) {
     auto args = std::make_shared<RenderArgs>();
     auto* cmd = app.add_subcommand("render", "Ray-trace the organs to a PNG image (Embree)");
-    auto* vdb = cmd->add_option("--vdb", args->vdb, "Organ level sets (grids bone, tendon, muscle, skin)");
-    auto* rig = cmd->add_option("--rig", args->rig, "Rig JSON: trace the scalar functions directly");
+    auto* vdb =
+        cmd->add_option("--vdb", args->vdb, "Organ level sets (grids bone, tendon, muscle, skin)");
+    auto* rig =
+        cmd->add_option("--rig", args->rig, "Rig JSON: trace the scalar functions directly");
     vdb->excludes(rig);
     cmd->add_option("--pose", args->pose, "Pose JSON for --rig")->needs(rig);
     std::string views;
-    for (const auto& n : cameraPresetNames()) views += (views.empty() ? "" : ", ") + n;
+    for (const auto& n : cameraPresetNames())
+        views += (views.empty() ? "" : ", ") + n;
     cmd->add_option("--view", args->view, "Named view: " + views)->capture_default_str();
     cmd->add_option("--out", args->out, "Output PNG")->required();
     cmd->add_option("--width", args->width, "Image width (pixels)")->capture_default_str();
     cmd->add_option("--height", args->height, "Image height (pixels)")->capture_default_str();
-    cmd->add_option("--organs", args->organs,
-                    "Comma-separated organs to draw (default: all of bone,tendon,muscle,skin present)");
+    cmd->add_option(
+        "--organs", args->organs,
+        "Comma-separated organs to draw (default: all of bone,tendon,muscle,skin present)");
     cmd->add_option("--frame", args->frame,
                     "--rig views framed on: hand (hand bones + wrist end of the forearm) or all")
         ->capture_default_str();
-    cmd->add_option("--skin-opacity", args->skinOpacity, "Skin opacity in [0,1]")->capture_default_str();
+    cmd->add_option("--skin-opacity", args->skinOpacity, "Skin opacity in [0,1]")
+        ->capture_default_str();
     cmd->add_option("--eye", args->eye, "Explicit camera eye x,y,z (mm), overrides --view")
-        ->expected(3)->delimiter(',');
+        ->expected(3)
+        ->delimiter(',');
     cmd->add_option("--target", args->target, "Explicit camera target x,y,z (default: centre)")
-        ->expected(3)->delimiter(',');
+        ->expected(3)
+        ->delimiter(',');
     cmd->add_option("--up", args->up, "Explicit camera up x,y,z (default: 0,-1,0)")
-        ->expected(3)->delimiter(',');
-    cmd->add_option("--fov", args->fov, "Explicit camera vertical fov (degrees)")->capture_default_str();
-    cmd->add_option("--ao", args->ao, "Ambient-occlusion rays per point (0 = off)")->capture_default_str();
+        ->expected(3)
+        ->delimiter(',');
+    cmd->add_option("--fov", args->fov, "Explicit camera vertical fov (degrees)")
+        ->capture_default_str();
+    cmd->add_option("--ao", args->ao, "Ambient-occlusion rays per point (0 = off)")
+        ->capture_default_str();
     cmd->add_flag("--no-shadows", args->noShadows, "No shadow rays");
     cmd->add_option("--supersampling", args->supersampling, "n x n colour samples per pixel (1..8)")
         ->capture_default_str();

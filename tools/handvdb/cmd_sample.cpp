@@ -14,9 +14,11 @@ void addSampleCommand(CLI::App& app) {
         bool half = false;
     };
     auto args = std::make_shared<Args>();
-    auto* cmd = app.add_subcommand("sample", "Sample the organs of one pose into sparse level sets (.vdb)");
+    auto* cmd =
+        app.add_subcommand("sample", "Sample the organs of one pose into sparse level sets (.vdb)");
     cmd->add_option("--rig", args->rig, "rig file from `handvdb prepare`")->required();
-    cmd->add_option("--pose", args->pose, "pose file (JSON joint angles, degrees); rest pose if absent");
+    cmd->add_option("--pose", args->pose,
+                    "pose file (JSON joint angles, degrees); rest pose if absent");
     cmd->add_option("--voxel", args->voxel, "voxel size in mm")->required();
     cmd->add_option("--out", args->out, "output .vdb file")->required();
     cmd->add_flag("--half", args->half, "store values as half floats");

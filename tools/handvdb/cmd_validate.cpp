@@ -32,7 +32,8 @@ void runValidate(const ValidateArgs& a) {
         throw Error("validate: --width and --height must be in 1..16384");
     const std::vector<std::string> views = splitList(a.views);
     if (views.empty()) throw Error("validate: --views is empty");
-    for (const auto& v : views) cameraPresetDirection(v); // unknown view: fail before any work
+    for (const auto& v : views)
+        cameraPresetDirection(v); // unknown view: fail before any work
 
     const Rig rig = readRigFile(a.rig);
     const Pose pose = a.pose.empty() ? restPose(rig) : readPoseFile(rig, a.pose);
@@ -97,7 +98,8 @@ void addValidateCommand(CLI::App& app) {
         "validate", "Render each organ from its mesh and from its function; diff images + metrics");
     cmd->add_option("--rig", args->rig, "Rig JSON")->required();
     cmd->add_option("--pose", args->pose, "Pose JSON (default: rest pose)");
-    cmd->add_option("--voxel", args->voxel, "Voxel size of the sampled grids (mm)")->capture_default_str();
+    cmd->add_option("--voxel", args->voxel, "Voxel size of the sampled grids (mm)")
+        ->capture_default_str();
     cmd->add_option("--out-dir", args->outDir, "Folder for the images, validation.json and .md")
         ->required();
     cmd->add_option("--views", args->views, "Comma-separated views")->capture_default_str();
@@ -107,8 +109,9 @@ void addValidateCommand(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--width", args->width, "Image width (pixels)")->capture_default_str();
     cmd->add_option("--height", args->height, "Image height (pixels)")->capture_default_str();
-    cmd->add_option("--ao", args->ao, "Ambient-occlusion rays per point (0 = off; metrics do not "
-                                      "depend on it)")
+    cmd->add_option("--ao", args->ao,
+                    "Ambient-occlusion rays per point (0 = off; metrics do not "
+                    "depend on it)")
         ->capture_default_str();
     cmd->callback([args] { runValidate(*args); });
 }
