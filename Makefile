@@ -13,7 +13,7 @@ SAN_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:detect_stack_use_after_re
           HANDVDB_SANITIZED=1
 
 .PHONY: all deps configure build test test-fast test-all configure-asan build-asan test-asan fuzz demo \
-        bench clean format
+        bench clean format format-check
 
 all: build
 
@@ -59,6 +59,9 @@ bench: build
 
 format:
 	clang-format -i $$(git ls-files '*.h' '*.cpp')
+
+format-check:
+	clang-format --dry-run --Werror $$(git ls-files '*.h' '*.cpp')
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD)
