@@ -23,6 +23,7 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetFilter.h>
 #include <openvdb/tools/LevelSetMeasure.h>
+#include <tbb/parallel_for.h>
 
 #include <iostream>
 #include <random>
@@ -823,6 +824,101 @@ TEST(Skin, SpansWideGroovesWithoutSlitsMyoHand) {
     std::cout << "MyoHand steepest slopes: forearm beside the ulna " << forearm.steepest
               << ", back of the hand " << back.steepest << ", first web space " << web.steepest
               << "\n";
+}
+
+// The skin's function has no jumps near its surface. Along lines through the rest pose's
+// control points (6 mm long, the 6 axes of an icosahedron), sampled every 0.02 mm within 1.5 mm
+// of the surface: wherever the value changes by more than 0.04 mm between two samples, the
+// interval is halved 14 times (to about 1e-6 mm) toward the larger change. A steep but
+// continuous value shrinks with the interval; a jump stays. Until 2026-12-22 a digit group whose
+// weight had nearly faded (its value the fallback, I - 1 mm) still took part in the digits'
+// smooth union with its full 2 mm radius and lifted the skin by up to 0.5 mm, in patches that
+// ended where that weight reached zero: beads and seams along the fingers' backs. Then 453 of
+// 7878 lines built-in and 394 of 10566 MyoHand jumped, by up to 0.50 mm; since, none (the
+// largest change left over 1e-6 mm is below 1e-4 mm).
+struct SkinJumps {
+    size_t lines = 0, jumps = 0;
+    double largestMm = 0;
+    Vec3 largestAt = Vec3::Zero();
+};
+SkinJumps skinJumps(const Rig& rig, size_t pointStride) {
+    const RestSkin rest = restSkin(rig);
+    const OrganField& skin = rest.skin;
+    const std::vector<PlacedSkinPoint> placed = placeSkinPoints(
+        rig, rest.world, *rest.internal, digitBoneFields(rig, rest.internal->organs().front()));
+    std::vector<Vec3> centres;
+    for (size_t i = 0; i < placed.size(); i += pointStride)
+        if (placed[i].kept) centres.push_back(placed[i].positionMm);
+    const double phi = 0.5 * (1.0 + std::sqrt(5.0));
+    const Vec3 axes[6] = {Vec3(0, 1, phi),  Vec3(0, -1, phi), Vec3(1, phi, 0),
+                          Vec3(-1, phi, 0), Vec3(phi, 0, 1),  Vec3(-phi, 0, 1)};
+    constexpr double kStepMm = 0.02, kHalfLengthMm = 3.0, kBandMm = 1.5, kSuspectMm = 0.04;
+    constexpr double kJumpMm = 0.01;
+    std::vector<SkinJumps> perCentre(centres.size());
+    tbb::parallel_for(size_t(0), centres.size(), [&](size_t i) {
+        SkinJumps& out = perCentre[i];
+        for (const Vec3& axis : axes) {
+            const Vec3 d = axis.normalized();
+            ++out.lines;
+            double worstMm = 0;
+            Vec3 worstAt = centres[i];
+            double s0 = -kHalfLengthMm, v0 = skin.value(centres[i] + s0 * d);
+            for (double s1 = s0 + kStepMm; s1 <= kHalfLengthMm; s1 += kStepMm) {
+                const double v1 = skin.value(centres[i] + s1 * d);
+                if (std::abs(v1 - v0) > kSuspectMm &&
+                    std::min(std::abs(v0), std::abs(v1)) < kBandMm) {
+                    double a = s0, b = s1, va = v0, vb = v1;
+                    for (int it = 0; it < 14; ++it) {
+                        const double m = 0.5 * (a + b), vm = skin.value(centres[i] + m * d);
+                        if (std::abs(vm - va) >= std::abs(vb - vm))
+                            b = m, vb = vm;
+                        else
+                            a = m, va = vm;
+                    }
+                    if (std::abs(vb - va) > worstMm) {
+                        worstMm = std::abs(vb - va);
+                        worstAt = centres[i] + a * d;
+                    }
+                }
+                s0 = s1;
+                v0 = v1;
+            }
+            out.jumps += worstMm > kJumpMm;
+            if (worstMm > out.largestMm) {
+                out.largestMm = worstMm;
+                out.largestAt = worstAt;
+            }
+        }
+    });
+    SkinJumps total;
+    for (const SkinJumps& c : perCentre) {
+        total.lines += c.lines;
+        total.jumps += c.jumps;
+        if (c.largestMm > total.largestMm) {
+            total.largestMm = c.largestMm;
+            total.largestAt = c.largestAt;
+        }
+    }
+    return total;
+}
+
+void expectNoSkinJumps(const SkinJumps& jumps, const std::string& what) {
+    EXPECT_GT(jumps.lines, 1000u) << what;
+    EXPECT_EQ(jumps.jumps, 0u) << what << ": largest " << jumps.largestMm << " mm at "
+                               << jumps.largestAt.transpose();
+    std::cout << what << ": " << jumps.jumps << " of " << jumps.lines
+              << " lines jump, largest change over 1e-6 mm " << jumps.largestMm << " mm\n";
+}
+
+TEST(Skin, ValueIsContinuousNearTheSurfaceBuiltinHand) {
+    // Every control point in Release; every 4th under the sanitizers (about 10x slower).
+    expectNoSkinJumps(skinJumps(builtinRig(), test::sanitizedRun() ? 4 : 1), "built-in");
+}
+
+TEST(Skin, ValueIsContinuousNearTheSurfaceMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    expectNoSkinJumps(skinJumps(myohandSkinRig(dir), 1), "MyoHand");
 }
 
 // Index and middle fingers pressed together: their control points stop at the mid-surface

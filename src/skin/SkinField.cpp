@@ -451,13 +451,22 @@ double SkinPrimitive::value(const Vec3& p) const {
             b.group[g] +=
                 pull * above * (1.0 - smoothStep((above - kEdgeFadeFullMm) / kEdgeFadeSpanMm));
         }
-    // The digits' groups are joined by a smooth union, the palm by a plain one.
+    // The digits' groups are joined by a smooth union, the palm by a plain one. The smooth
+    // union is the plain minimum lowered by each pair's smooth-minimum lift, scaled by both
+    // groups' shares of their own weight (w / (w + eps)): a group whose weight has nearly faded
+    // is its fallback, I - minThicknessMm, and lifted the skin in patches that ended where its
+    // weight reached zero (a jump in the value: beads and seams along the fingers' backs).
     double digitsValue = OrganField::kFarOutside;
     for (int g = 1; g < kGroups; ++g)
-        if (b.weighted(g))
-            digitsValue = digitsValue >= OrganField::kFarOutside
-                              ? b.group[g]
-                              : smoothMinimum(digitsValue, b.group[g], kDigitUnionBlendMm);
+        if (b.weighted(g)) digitsValue = std::min(digitsValue, b.group[g]);
+    for (int g = 1; g < kGroups; ++g)
+        for (int h = g + 1; h < kGroups; ++h) {
+            if (!b.weighted(g) || !b.weighted(h)) continue;
+            const double share = b.correctionScale[g] * b.correctionScale[h];
+            const double plain = std::min(b.group[g], b.group[h]);
+            const double lift = plain - smoothMinimum(b.group[g], b.group[h], kDigitUnionBlendMm);
+            digitsValue = std::min(digitsValue, plain - share * lift);
+        }
     double v = b.weighted(0) ? std::min(b.group[0], digitsValue) : digitsValue;
     if (v >= OrganField::kFarOutside) v = b.inner - minThicknessMm_;
     v = std::max(v, b.inner - maxReachMm_);

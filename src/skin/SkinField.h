@@ -123,7 +123,10 @@ double skinOneSidedness(const SkinRegionField::NeighbourMoments& moments, double
 ///
 ///     group_g(p) = (W_g f_g + eps F) / (W_g + eps) - W_g / (W_g + eps) c_g(p)
 ///     digit g:   group_g += e_g s(a) a,  a = group_0 - group_g > 0
-///     digits(p)  = smooth minimum of group_1 .. group_5 (those whose weight reaches p)
+///     digits(p)  = min( min_g group_g,  min_{g<h} min(group_g, group_h) - u_g u_h L_gh )
+///                  over the digit groups whose weight reaches p, with the pair's lift L_gh =
+///                  min(group_g, group_h) - smoothMinimum(group_g, group_h, 2 mm) >= 0 and
+///                  u_g = W_g / (W_g + eps): a group whose weight fades lifts nothing
 ///     value(p)   = min( max( min(group_0, digits), I - maxReachMm ), I - minThicknessMm )
 ///
 /// with W_g f_g = sum over the group's regions r of w_r f_r, W_g = sum of w_r, F = I(p) -
