@@ -603,18 +603,21 @@ TEST(Skin, LevelSetMeasureSeesThePinchsHandle) {
     EXPECT_EQ(smoothedLevelSetEuler(*skin), 0);
 }
 
-// The rest pose's skin function with what it reads (the internal structure must outlive it).
-struct RestSkin {
+// A pose's skin function with what it reads (the internal structure must outlive it).
+struct PosedSkin {
     std::vector<Rigid> world;
     std::shared_ptr<const InternalField> internal;
     OrganField skin;
 };
-RestSkin restSkin(const Rig& rig) {
-    RestSkin out;
-    out.world = worldFromBone(rig, restPose(rig));
+PosedSkin posedSkin(const Rig& rig, const Pose& pose) {
+    PosedSkin out;
+    out.world = worldFromBone(rig, pose);
     out.internal = skinInternalField(rig, out.world, 4.0);
     out.skin = skinField(rig, out.world, out.internal, out.internal->organs().front(), 4.0);
     return out;
+}
+PosedSkin restSkin(const Rig& rig) {
+    return posedSkin(rig, restPose(rig));
 }
 
 // Distance (mm) from p (inside the skin) along the unit d to the skin's first crossing: 0.1 mm
@@ -652,7 +655,7 @@ struct WebGrooves {
     double palmarTurnMeanDeg = 0;
 };
 WebGrooves webGrooves(const Rig& rig) {
-    const RestSkin rest = restSkin(rig);
+    const PosedSkin rest = restSkin(rig);
     const std::vector<Rigid>& world = rest.world;
     const OrganField& skin = rest.skin;
     auto height = [&](const Vec3& p, const Vec3& d) { return skinHeightMm(skin, p, d); };
@@ -719,7 +722,7 @@ TEST(Skin, WebsBridgeTheFingersBases) {
 // A digit's skin is its own at its control points: the edge fade, which pulls it onto the
 // palm's where its points end, is 1 at every own point of every digit group (rest pose).
 void expectNoEdgeFadeAtOwnPoints(const Rig& rig, const std::string& what) {
-    const RestSkin rest = restSkin(rig);
+    const PosedSkin rest = restSkin(rig);
     const auto* primitive =
         dynamic_cast<const SkinPrimitive*>(rest.skin.primitives().front().get());
     ASSERT_TRUE(primitive);
@@ -772,7 +775,7 @@ TEST(Skin, DigitSkinEndsOverThePalmWithoutACliffMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
     const Rig& rig = myohandSkinRig(dir);
-    const RestSkin rest = restSkin(rig);
+    const PosedSkin rest = restSkin(rig);
     const OrganField& skin = rest.skin;
     std::vector<Vec3> starts;
     for (double x = 21; x <= 24; x += 1)
@@ -798,7 +801,7 @@ TEST(Skin, SpansWideGroovesWithoutSlitsMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
     const Rig& rig = myohandSkinRig(dir);
-    const RestSkin rest = restSkin(rig);
+    const PosedSkin rest = restSkin(rig);
     const OrganField& skin = rest.skin;
     std::vector<Vec3> forearmStarts, backStarts;
     for (double y = -125; y <= -80; y += 5)
@@ -826,23 +829,23 @@ TEST(Skin, SpansWideGroovesWithoutSlitsMyoHand) {
               << "\n";
 }
 
-// The skin's function has no jumps near its surface. Along lines through the rest pose's
-// control points (6 mm long, the 6 axes of an icosahedron), sampled every 0.02 mm within 1.5 mm
-// of the surface: wherever the value changes by more than 0.04 mm between two samples, the
-// interval is halved 14 times (to about 1e-6 mm) toward the larger change. A steep but
-// continuous value shrinks with the interval; a jump stays. Until 2026-12-22 a digit group whose
-// weight had nearly faded (its value the fallback, I - 1 mm) still took part in the digits'
-// smooth union with its full 2 mm radius and lifted the skin by up to 0.5 mm, in patches that
-// ended where that weight reached zero: beads and seams along the fingers' backs. Then 453 of
-// 7878 lines built-in and 394 of 10566 MyoHand jumped, by up to 0.50 mm; since, none (the
-// largest change left over 1e-6 mm is below 1e-4 mm).
+// The skin's function has no jumps near its surface. Along lines through the control points
+// (6 mm long, the 6 axes of an icosahedron; rest pose, and the built-in fist at every other
+// point), sampled every 0.02 mm within 1.5 mm of the surface: wherever the value changes by
+// more than 0.04 mm between two samples, the interval is halved 14 times (to about 1e-6 mm) toward
+// the larger change. A steep but continuous value shrinks with the interval; a jump stays. Until
+// 2026-12-22 a digit group whose weight had nearly faded (its value the fallback, I - 1 mm) still
+// took part in the digits' smooth union with its full 2 mm radius and lifted the skin by up to 0.5
+// mm, in patches that ended where that weight reached zero: beads and seams along the fingers'
+// backs. Then 453 of 7878 lines built-in (fist: 307 of 2706) and 394 of 10566 MyoHand jumped, by
+// up to 0.50 mm; since, none (the largest change left over 1e-6 mm is below 1e-4 mm).
 struct SkinJumps {
     size_t lines = 0, jumps = 0;
     double largestMm = 0;
     Vec3 largestAt = Vec3::Zero();
 };
-SkinJumps skinJumps(const Rig& rig, size_t pointStride) {
-    const RestSkin rest = restSkin(rig);
+SkinJumps skinJumps(const Rig& rig, const Pose& pose, size_t pointStride) {
+    const PosedSkin rest = posedSkin(rig, pose);
     const OrganField& skin = rest.skin;
     const std::vector<PlacedSkinPoint> placed = placeSkinPoints(
         rig, rest.world, *rest.internal, digitBoneFields(rig, rest.internal->organs().front()));
@@ -903,7 +906,7 @@ SkinJumps skinJumps(const Rig& rig, size_t pointStride) {
 }
 
 void expectNoSkinJumps(const SkinJumps& jumps, const std::string& what) {
-    EXPECT_GT(jumps.lines, 1000u) << what;
+    EXPECT_GT(jumps.lines, 500u) << what;
     EXPECT_EQ(jumps.jumps, 0u) << what << ": largest " << jumps.largestMm << " mm at "
                                << jumps.largestAt.transpose();
     std::cout << what << ": " << jumps.jumps << " of " << jumps.lines
@@ -912,13 +915,17 @@ void expectNoSkinJumps(const SkinJumps& jumps, const std::string& what) {
 
 TEST(Skin, ValueIsContinuousNearTheSurfaceBuiltinHand) {
     // Every control point in Release; every 4th under the sanitizers (about 10x slower).
-    expectNoSkinJumps(skinJumps(builtinRig(), test::sanitizedRun() ? 4 : 1), "built-in");
+    const Rig& rig = builtinRig();
+    const size_t stride = test::sanitizedRun() ? 4 : 1;
+    expectNoSkinJumps(skinJumps(rig, restPose(rig), stride), "built-in");
+    expectNoSkinJumps(skinJumps(rig, animationPose(rig, "fist", -1), 2 * stride), "built-in fist");
 }
 
 TEST(Skin, ValueIsContinuousNearTheSurfaceMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
-    expectNoSkinJumps(skinJumps(myohandSkinRig(dir), 1), "MyoHand");
+    const Rig& rig = myohandSkinRig(dir);
+    expectNoSkinJumps(skinJumps(rig, restPose(rig), 1), "MyoHand");
 }
 
 // Index and middle fingers pressed together: their control points stop at the mid-surface
