@@ -459,14 +459,16 @@ double SkinPrimitive::value(const Vec3& p) const {
     double digitsValue = OrganField::kFarOutside;
     for (int g = 1; g < kGroups; ++g)
         if (b.weighted(g)) digitsValue = std::min(digitsValue, b.group[g]);
-    for (int g = 1; g < kGroups; ++g)
+    for (int g = 1; g < kGroups; ++g) {
+        if (!b.weighted(g)) continue;
         for (int h = g + 1; h < kGroups; ++h) {
-            if (!b.weighted(g) || !b.weighted(h)) continue;
+            if (!b.weighted(h)) continue;
             const double share = b.correctionScale[g] * b.correctionScale[h];
             const double plain = std::min(b.group[g], b.group[h]);
             const double lift = plain - smoothMinimum(b.group[g], b.group[h], kDigitUnionBlendMm);
             digitsValue = std::min(digitsValue, plain - share * lift);
         }
+    }
     double v = b.weighted(0) ? std::min(b.group[0], digitsValue) : digitsValue;
     if (v >= OrganField::kFarOutside) v = b.inner - minThicknessMm_;
     v = std::max(v, b.inner - maxReachMm_);
