@@ -57,10 +57,15 @@ demo: build
 bench: build
 	$(BUILD)/handvdb-bench
 
+CLANG_FORMAT_FOUND = command -v clang-format >/dev/null || \
+    { echo "make: clang-format not found (apt-get install clang-format)" >&2; exit 1; }
+
 format:
+	@$(CLANG_FORMAT_FOUND)
 	clang-format -i $$(git ls-files '*.h' '*.cpp')
 
 format-check:
+	@$(CLANG_FORMAT_FOUND)
 	clang-format --dry-run --Werror $$(git ls-files '*.h' '*.cpp')
 
 clean:
