@@ -845,10 +845,10 @@ struct SkinJumps {
     Vec3 largestAt = Vec3::Zero();
 };
 SkinJumps skinJumps(const Rig& rig, const Pose& pose, size_t pointStride) {
-    const PosedSkin rest = posedSkin(rig, pose);
-    const OrganField& skin = rest.skin;
+    const PosedSkin posed = posedSkin(rig, pose);
+    const OrganField& skin = posed.skin;
     const std::vector<PlacedSkinPoint> placed = placeSkinPoints(
-        rig, rest.world, *rest.internal, digitBoneFields(rig, rest.internal->organs().front()));
+        rig, posed.world, *posed.internal, digitBoneFields(rig, posed.internal->organs().front()));
     std::vector<Vec3> centres;
     for (size_t i = 0; i < placed.size(); i += pointStride)
         if (placed[i].kept) centres.push_back(placed[i].positionMm);
