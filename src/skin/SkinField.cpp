@@ -414,9 +414,10 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
     for (int g = 0; g < kGroups; ++g) {
         b.weight[g] = sw[g];
         b.group[g] = (swf[g] + kFallbackWeight * fallback) / (sw[g] + kFallbackWeight);
-        // The correction fades with the group's weight as the blend does toward the fallback,
-        // so that the group's value stays continuous where its weight ends.
-        b.correctionScale[g] = sw[g] / (sw[g] + kFallbackWeight);
+        // The group's share against the fallback: its correction, the palm's pull in the edge
+        // fade and the digits' union lift fade with it as the blend does toward the fallback,
+        // so that the value stays continuous where the group's weight ends.
+        b.weightShare[g] = sw[g] / (sw[g] + kFallbackWeight);
     }
     return b;
 }
@@ -425,9 +426,9 @@ std::array<double, SkinPrimitive::kGroups> SkinPrimitive::groupValues(const Vec3
     const Blend b = blend(p);
     std::array<double, kGroups> values;
     for (int g = 0; g < kGroups; ++g)
-        values[size_t(g)] =
-            b.weighted(g) ? b.group[g] - b.correctionScale[g] * passThrough_[size_t(g)].value(p)
-                          : OrganField::kFarOutside;
+        values[size_t(g)] = b.weighted(g)
+                                ? b.group[g] - b.weightShare[g] * passThrough_[size_t(g)].value(p)
+                                : OrganField::kFarOutside;
     return values;
 }
 
@@ -435,7 +436,7 @@ double SkinPrimitive::value(const Vec3& p) const {
     Blend b = blend(p);
     if (b.inner - maxReachMm_ > 0) return b.inner - maxReachMm_;
     for (int g = 0; g < kGroups; ++g)
-        if (b.weighted(g)) b.group[g] -= b.correctionScale[g] * passThrough_[size_t(g)].value(p);
+        if (b.weighted(g)) b.group[g] -= b.weightShare[g] * passThrough_[size_t(g)].value(p);
     // Where a digit's points end over the palm, its skin fades onto the palm's lying up to
     // 2.5 mm inside it; only where the digit's weight is small (below kEdgeFadeWeight) and its
     // points one-sided (edgeFade). Never outward: the digit is only pulled in toward the palm.
@@ -445,7 +446,7 @@ double SkinPrimitive::value(const Vec3& p) const {
             if (!b.weighted(g) || b.weight[g] >= kEdgeFadeWeight || above <= 0 ||
                 above >= kEdgeFadeFullMm + kEdgeFadeSpanMm)
                 continue;
-            const double pull = b.correctionScale[0] *
+            const double pull = b.weightShare[0] *
                                 (1.0 - smoothStep(b.weight[g] / kEdgeFadeWeight)) *
                                 (1.0 - edgeFade(g, p));
             b.group[g] +=
@@ -463,7 +464,7 @@ double SkinPrimitive::value(const Vec3& p) const {
         if (!b.weighted(g)) continue;
         for (int h = g + 1; h < kGroups; ++h) {
             if (!b.weighted(h)) continue;
-            const double share = b.correctionScale[g] * b.correctionScale[h];
+            const double share = b.weightShare[g] * b.weightShare[h];
             const double plain = std::min(b.group[g], b.group[h]);
             const double lift = plain - smoothMinimum(b.group[g], b.group[h], kDigitUnionBlendMm);
             digitsValue = std::min(digitsValue, plain - share * lift);

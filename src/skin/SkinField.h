@@ -178,7 +178,7 @@ class SkinPrimitive : public FieldPrimitive {
         double group[kGroups] = {};  ///< each group's blend, uncorrected
         double weight[kGroups] = {}; ///< each group's weight sum
         bool weighted(int g) const { return weight[g] > 0; }
-        double correctionScale[kGroups] = {}; ///< w / (w + eps): the correction's share
+        double weightShare[kGroups] = {}; ///< w / (w + eps): the share against the fallback
     };
     Blend blend(const Vec3& pWorld) const;
 
