@@ -17,6 +17,13 @@ namespace handvdb {
 
 namespace {
 
+// Two palm regions fit each other's points up to this many weight radii below an own point's
+// tangent plane (inward, skinSupportRadiusMm): not the weight's full 3 R, which adds a fifth
+// more overlap points for no point more on the skin, and more than 1 R, within which MyoHand's
+// metacarpals left their neighbours' backs 1-6 mm under the skin (2 R: points off the skin at
+// rest 5 / 14 -> 3 / 8, a frame at 1 mm about 2 % slower; docs/skin.md, Control points).
+constexpr double kPalmOverlapInwardReach = 2.0;
+
 // Integer cell of p in a grid of cellMm, packed into one key.
 int64_t cellKey(const Vec3& p, double cellMm) {
     const int64_t x = int64_t(std::floor(p.x() / cellMm)) + (1 << 20);
@@ -133,14 +140,15 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
     }
     // Overlap (rest pose, moved positions): a neighbour's points wherever the region's weight
     // reaches (up to 3 R inward), so that every region weighing a point passes through it; within
-    // the palm only those within R. Groups are joined by a union, which keeps the outer surface: a
-    // region fitted only within R buried the other group's points its weight reached beyond R (95
-    // of the built-in hand's 1,329 points); inside a digit, the blend moved the skin off 10 of
-    // them (MyoHand 22 of 1,757). Within the palm the full reach would move the skin onto 30 (20)
-    // more points, but it doubles the overlap points, costs 4-25 % of a frame, and moving the
-    // index finger would refit 13 regions instead of 10 (its tendons slide under the palm's
-    // points). Reaching as far inside a digit once made the skins of neighbouring fingers touch
-    // beside the knuckles (handles); the digits' smooth union (SkinPrimitive) closes that cleft.
+    // the palm only those up to 2 R inward. Groups are joined by a union, which keeps the outer
+    // surface: a region fitted only within R buried the other group's points its weight reached
+    // beyond R (95 of the built-in hand's 1,329 points); inside a digit, the blend moved the skin
+    // off 10 of them (MyoHand 22 of 1,757). Inside the palm, fitted within R only, a metacarpal's
+    // HRBF extrapolated 10-560 mm "inside" over the next metacarpals' backs, where its weight still
+    // reached, and the blend lay up to 6 mm outside MyoHand's dorsal points there (docs/skin.md,
+    // Control points). Reaching as far inside a digit once made the skins of neighbouring fingers
+    // touch beside the knuckles (handles); the digits' smooth union (SkinPrimitive) closes that
+    // cleft.
     std::vector<Vec3> movedOf;
     std::vector<int> groupOf;
     for (uint32_t r = 0; r < layout.regions.size(); ++r) {
@@ -165,7 +173,7 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
                 !skinRegionsAdjacent(rig, region, layout.regions[cp.region]))
                 continue;
             const bool bothInPalm = groupOf[r] == 0 && groupOf[cp.region] == 0;
-            const double inward = bothInPalm ? 1.0 : skinMaxInwardReach();
+            const double inward = bothInPalm ? kPalmOverlapInwardReach : skinMaxInwardReach();
             for (size_t k = 0; k < ownMoved[r].size(); ++k) {
                 const Vec3 d = movedOf[i] - ownMoved[r][k];
                 const double reach = skinSupportRadiusMm(d, ownNormals[r][k], radius, inward);

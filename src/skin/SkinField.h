@@ -37,9 +37,10 @@ double skinThroughDepthMm(const InternalField& internal, const Vec3& pointWorld,
 /// (1 - |p - c|^2 / R_c(p)^2)^3 (zero beyond R_c), smooth, large near the region's own points and
 /// zero far from them outside the hand. R_c is R outward and grows smoothly to 3 R with depth
 /// below c's tangent plane, so that the middle of the palm still has weight (and the region's
-/// HRBF, negative there, says "inside"). The HRBF also interpolates the neighbours' points within
-/// R, and another blend group's wherever R_c reaches (SkinBinding), so that it does not bury
-/// them under the union; a neighbour of its own digit only within R. value(p) = f(q)/|grad f(q)|
+/// HRBF, negative there, says "inside"). The HRBF also interpolates its neighbours' points (and
+/// the thumb's, across the first web space) wherever R_c reaches, up to 2 R inward between two
+/// of the palm's regions (SkinBinding), so that the union does not bury them and the blend does
+/// not move off them. value(p) = f(q)/|grad f(q)|
 /// with q = regionFromWorld p; for a digit's regions (group 1-5: the phalanges, and the thumb's
 /// metacarpal with the thenar eminence) at least the digit's contact value (see
 /// digitContactValue), so that their skin stops at the mid-surface to the other digits.
