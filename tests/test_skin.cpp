@@ -982,8 +982,9 @@ TEST(Skin, IncrementalRefitMatchesFullRefit) {
     EXPECT_EQ(fresh.skin.refittedRegions.size(), fresh.skin.regions);
     // Solved again: the index's regions and those fitting points on organs it moves (the first
     // dorsal interosseous reaches the thumb's metacarpal, the tendons slide over the palm), never
-    // the ring or the little finger's (docs/skin.md). Measured: 10 of 22 (11 in the clang
-    // sanitizer build).
+    // the ring or the little finger's (docs/skin.md). Measured: 11 of 22, at most 11 in the clang
+    // sanitizer build (10 and 11 before the palm's regions fitted each other's points 2 R
+    // inward, which added 4mc).
     EXPECT_GT(cached.skin.refittedRegions.size(), 0u);
     EXPECT_LE(cached.skin.refittedRegions.size(), cached.skin.regions / 2);
     std::string refitted;
