@@ -8,6 +8,7 @@
 #include <openvdb/openvdb.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -126,14 +127,16 @@ inline std::string builtinRigFile() {
     return path;
 }
 
-/// Voxels where two grids differ: value, or active state, over every value of a (voxels and
-/// tiles), plus 1 when their active voxel counts differ. 0: the same voxel for voxel.
-inline size_t differingValues(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b) {
+/// Voxels where two grids differ: value (by more than toleranceMm), or active state, over every
+/// value of a (voxels and tiles), plus 1 when their active voxel counts differ. 0: the same
+/// voxel for voxel.
+inline size_t differingValues(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b,
+                              float toleranceMm = 0.0f) {
     size_t differ = a.activeVoxelCount() != b.activeVoxelCount();
     auto bAcc = b.getConstAccessor();
     for (auto it = a.cbeginValueAll(); it; ++it)
-        differ +=
-            bAcc.getValue(it.getCoord()) != *it || bAcc.isValueOn(it.getCoord()) != it.isValueOn();
+        differ += std::abs(bAcc.getValue(it.getCoord()) - *it) > toleranceMm ||
+                  bAcc.isValueOn(it.getCoord()) != it.isValueOn();
     return differ;
 }
 

@@ -280,3 +280,56 @@ TEST(Hrbf, IllConditionedFitKeepsDoublePrecision) {
         EXPECT_NEAR(h.valueAndGradient(x, g), h.valueAndGradientDouble(x, gd), 0.01);
     }
 }
+
+// A refit with a reused factorisation (the skin's regions between frames) is the fit a fresh
+// solve gives: a few points moved, solved by the low-rank update in the old normalisation, the
+// same function within 1e-8 mm (in double precision); many moved, or a different number of
+// points, a new LU. Smoothed (capped, as the skin's regions are) and not.
+TEST(Hrbf, ReusedFactorizationGivesTheFreshFit) {
+    for (const double cap : {std::numeric_limits<double>::infinity(), 10.0}) {
+        std::vector<Vec3> p, n;
+        ellipsoidPoints(Vec3(25, 15, 9), 300, p, n);
+        const std::vector<double> factors(p.size(), 1.0);
+        const double smoothing = std::isinf(cap) ? 0.0 : 0.01;
+        std::shared_ptr<const HrbfFactorization> first;
+        HrbfSolveStats stats;
+        Hrbf::fit(p, n, 1e-6, smoothing, cap, factors, {}, &first, &stats);
+        EXPECT_TRUE(stats.factorized);
+        ASSERT_TRUE(first);
+        auto compare = [&](const std::vector<Vec3>& q, bool expectUpdate) {
+            std::shared_ptr<const HrbfFactorization> next;
+            const Hrbf reused =
+                Hrbf::fit(q, n, 1e-6, smoothing, cap, factors, first, &next, &stats);
+            const Hrbf fresh = Hrbf::fit(q, n, 1e-6, smoothing, cap, factors);
+            EXPECT_EQ(!stats.factorized, expectUpdate) << "cap " << cap;
+            EXPECT_EQ(next == first, expectUpdate) << "cap " << cap;
+            double worst = 0;
+            for (size_t i = 0; i < q.size(); ++i)
+                for (const double t : {-3.0, 0.0, 3.0}) {
+                    Vec3 g1, g2;
+                    const Vec3 x = q[i] + t * n[i];
+                    worst = std::max(worst, std::abs(reused.valueAndGradientDouble(x, g1) -
+                                                     fresh.valueAndGradientDouble(x, g2)));
+                }
+            EXPECT_LT(worst, 1e-8) << "cap " << cap;
+        };
+        std::vector<Vec3> fewMoved = p;
+        for (size_t i = 0; i < 5; ++i)
+            fewMoved[i * 37] += Vec3(0.4, -0.3, 0.5);
+        compare(fewMoved, true);
+        std::vector<Vec3> allMoved = p;
+        for (Vec3& x : allMoved)
+            x *= 1.01;
+        compare(allMoved, false);
+    }
+    // A different number of points: a new LU.
+    std::vector<Vec3> p, n;
+    ellipsoidPoints(Vec3(25, 15, 9), 300, p, n);
+    std::shared_ptr<const HrbfFactorization> first;
+    Hrbf::fit(p, n, 1e-6, 0.0, std::numeric_limits<double>::infinity(), {}, {}, &first);
+    p.pop_back();
+    n.pop_back();
+    HrbfSolveStats stats;
+    Hrbf::fit(p, n, 1e-6, 0.0, std::numeric_limits<double>::infinity(), {}, first, nullptr, &stats);
+    EXPECT_TRUE(stats.factorized);
+}

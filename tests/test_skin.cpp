@@ -968,7 +968,10 @@ TEST(Skin, FingersPressedTogetherMeetAtTheMidSurface) {
 
 // Moving only the index finger refits only the regions whose points it moves and evaluates the
 // organs' functions only near it; a frame built with the cache is identical to one built from
-// scratch, every organ voxel for voxel.
+// scratch, every organ voxel for voxel, but for the skin's regions solved with their last
+// factorisation updated (Hrbf::fit's reuse): their coefficients agree within 1e-10 of the
+// system, and the values within the single-precision kernel's accuracy (0.01 mm; the values
+// within 0.05 mm of the surface are evaluated in double).
 TEST(Skin, IncrementalRefitMatchesFullRefit) {
     const Rig& rig = builtinRig();
     FrameOptions options;
@@ -987,6 +990,11 @@ TEST(Skin, IncrementalRefitMatchesFullRefit) {
     // inward, which added 4mc).
     EXPECT_GT(cached.skin.refittedRegions.size(), 0u);
     EXPECT_LE(cached.skin.refittedRegions.size(), cached.skin.regions / 2);
+    // None of them with its last factorisation updated: that pays on systems of 1,000 unknowns
+    // and more, and the built-in wrist's moved too much from the rest pose (MyoHand's wrist is
+    // updated in the wave, docs/skin.md; Hrbf.ReusedFactorizationGivesTheFreshFit).
+    EXPECT_LE(cached.skin.updatedRegions, cached.skin.refittedRegions.size());
+    EXPECT_EQ(fresh.skin.updatedRegions, 0u);
     std::string refitted;
     for (uint32_t r : cached.skin.refittedRegions) {
         const SkinRegion& region = rig.skin.regions[r];
@@ -1002,8 +1010,9 @@ TEST(Skin, IncrementalRefitMatchesFullRefit) {
         ASSERT_TRUE(a && b);
         EXPECT_EQ(a->getName(), b->getName());
         EXPECT_EQ(a->activeVoxelCount(), b->activeVoxelCount()) << a->getName();
-        EXPECT_EQ(test::differingValues(*a, *b), 0u) << a->getName();
-        EXPECT_EQ(test::differingValues(*b, *a), 0u) << a->getName();
+        const float tolerance = a->getName() == "skin" ? 0.01f : 0.0f;
+        EXPECT_EQ(test::differingValues(*a, *b, tolerance), 0u) << a->getName();
+        EXPECT_EQ(test::differingValues(*b, *a, tolerance), 0u) << a->getName();
         // Tendons and muscles were evaluated again only near the index finger and the tendons
         // it pulls. The skin copies little: the regions refitted because their fits interpolate
         // the index's points reach over nearly all of it (docs/performance.md). The bones are

@@ -44,11 +44,124 @@ void mergeDuplicates(const std::vector<Vec3>& points, const std::vector<Vec3>& n
     }
 }
 
+// The fit's symmetric system for normalised centres, with per-point smoothing of the value and of
+// the gradient on the diagonal, and its right-hand side. Rows 4i..4i+3 are centre i's value and
+// gradient.
+struct FitSystem {
+    Eigen::MatrixXd A;
+    Eigen::VectorXd rhs;
+};
+FitSystem fitSystem(const std::vector<Vec3>& centres, const std::vector<Vec3>& normals,
+                    const std::vector<double>& valueSmoothing,
+                    const std::vector<double>& gradientSmoothing) {
+    const size_t n = centres.size();
+    const Eigen::Index dim = Eigen::Index(4 * n + 4);
+    FitSystem sys{Eigen::MatrixXd::Zero(dim, dim), Eigen::VectorXd::Zero(dim)};
+    Eigen::MatrixXd& A = sys.A;
+    for (size_t i = 0; i < n; ++i) {
+        const Eigen::Index ri = Eigen::Index(4 * i);
+        for (size_t k = 0; k < n; ++k) {
+            const Eigen::Index ck = Eigen::Index(4 * k);
+            const Vec3 d = centres[i] - centres[k];
+            const double r = d.norm();
+            const Vec3 gradPhi = 3.0 * r * d;
+            Mat3 hess = Mat3::Zero();
+            if (r > 0) hess = 3.0 * (r * Mat3::Identity() + d * d.transpose() / r);
+            A(ri, ck) = r * r * r;
+            A.block<1, 3>(ri, ck + 1) = -gradPhi.transpose();
+            A.block<3, 1>(ri + 1, ck) = gradPhi;
+            A.block<3, 3>(ri + 1, ck + 1) = -hess;
+        }
+        const Eigen::Index cp = Eigen::Index(4 * n);
+        A.block<1, 3>(ri, cp) = centres[i].transpose();
+        A(ri, cp + 3) = 1.0;
+        A.block<3, 3>(ri + 1, cp) = Mat3::Identity();
+        // Symmetric counterpart: orthogonality of the coefficients to the polynomial space.
+        A.block<3, 1>(cp, ri) = centres[i];
+        A.block<3, 3>(cp, ri + 1) = Mat3::Identity();
+        A(cp + 3, ri) = 1.0;
+        sys.rhs.segment<3>(ri + 1) = normals[i];
+        // Regularisation (Carr et al. 2001): the surface may pass near, not through, noisy
+        // points and normals, which keeps it free of wrinkles between centres.
+        A(ri, ri) += valueSmoothing[i];
+        for (int a = 1; a <= 3; ++a)
+            A(ri + a, ri + a) -= gradientSmoothing[i];
+    }
+    return sys;
+}
+
+// Solves A x = b where A differs from the factorised Aref only in the rows and columns `moved`
+// (matrix indices): A - Aref = U V^T with U = [E, C], V^T = [R; E^T], R the changed rows, C the
+// changed columns without those rows, E the moved indices' unit columns (Woodbury identity). Costs
+// 2 |moved| triangular solves with the reference LU and a small dense solve instead of an O(N^3)
+// factorisation.
+class LowRankUpdateSolver {
+  public:
+    LowRankUpdateSolver(const Eigen::PartialPivLU<Eigen::MatrixXd>& luRef, const Eigen::MatrixXd& A,
+                        const Eigen::MatrixXd& Aref, const std::vector<Eigen::Index>& moved)
+        : luRef_(luRef), moved_(moved) {
+        const Eigen::Index dim = A.rows(), m = Eigen::Index(moved.size());
+        rows_.resize(m, dim);
+        Eigen::MatrixXd U = Eigen::MatrixXd::Zero(dim, 2 * m);
+        for (Eigen::Index j = 0; j < m; ++j) {
+            rows_.row(j) = A.row(moved[size_t(j)]) - Aref.row(moved[size_t(j)]);
+            U(moved[size_t(j)], j) = 1.0;
+            U.col(m + j) = A.col(moved[size_t(j)]) - Aref.col(moved[size_t(j)]);
+        }
+        for (Eigen::Index j = 0; j < m; ++j)
+            U.block(moved[size_t(j)], m, 1, m).setZero(); // those rows are in rows_
+        Z_ = luRef_.solve(U);
+        capacitance_.compute(Eigen::MatrixXd::Identity(2 * m, 2 * m) + applyVt(Z_));
+    }
+    Eigen::VectorXd solve(const Eigen::VectorXd& b) const {
+        const Eigen::VectorXd y = luRef_.solve(b);
+        return y - Z_ * capacitance_.solve(applyVt(y));
+    }
+
+  private:
+    // V^T X = [R X; X(moved, :)].
+    Eigen::MatrixXd applyVt(const Eigen::MatrixXd& X) const {
+        const Eigen::Index m = Eigen::Index(moved_.size());
+        Eigen::MatrixXd out(2 * m, X.cols());
+        out.topRows(m) = rows_ * X;
+        for (Eigen::Index j = 0; j < m; ++j)
+            out.row(m + j) = X.row(moved_[size_t(j)]);
+        return out;
+    }
+    const Eigen::PartialPivLU<Eigen::MatrixXd>& luRef_;
+    std::vector<Eigen::Index> moved_;
+    Eigen::MatrixXd rows_, Z_;
+    Eigen::PartialPivLU<Eigen::MatrixXd> capacitance_;
+};
+
+// A reused factorisation is worth it while the points that moved since it was made give an update
+// of rank (8 per point) below this fraction of the system, and on systems of at least this many
+// unknowns; otherwise a new LU is as cheap (below 1,000 unknowns it takes under 30 ms).
+constexpr double kMaxUpdateRankFraction = 0.1;
+constexpr double kMinUpdateUnknowns = 1000;
+// The solution is accepted below this relative residual (a fresh LU leaves 1e-15..1e-13 on the
+// skin's systems), after at most this many refinement steps with the update solver (which leaves
+// out the gradient smoothing's change at the points that did not move, a relative 1e-5).
+constexpr double kMaxUpdateResidual = 1e-10;
+constexpr int kMaxUpdateRefinements = 6;
+
 } // namespace
+
+class HrbfFactorization {
+  public:
+    Vec3 shift = Vec3::Zero();
+    double scale = 1.0;
+    std::vector<Vec3> centres;                             ///< normalised, as factorised
+    std::vector<double> valueSmoothing, gradientSmoothing; ///< per centre, normalised units
+    Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+};
 
 Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNormals,
                double duplicateToleranceMm, double smoothing, double maxSmoothingMm3,
-               const std::vector<double>& smoothingFactors) {
+               const std::vector<double>& smoothingFactors,
+               const std::shared_ptr<const HrbfFactorization>& reuse,
+               std::shared_ptr<const HrbfFactorization>* factorizationOut,
+               HrbfSolveStats* statsOut) {
     if (inCentres.size() != inNormals.size())
         throw Error("HRBF fit: " + std::to_string(inCentres.size()) + " points but " +
                     std::to_string(inNormals.size()) + " normals");
@@ -61,7 +174,6 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
     const size_t n = pts.size();
     if (n < 4) throw Error("HRBF fit: needs at least 4 distinct points, got " + std::to_string(n));
 
-    Hrbf h;
     // Normalise: centre on the centroid, scale by the RMS radius, so kernel values are O(1).
     Vec3 centroid = Vec3::Zero();
     for (const Vec3& p : pts)
@@ -71,55 +183,83 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
     for (const Vec3& p : pts)
         rms += (p - centroid).squaredNorm();
     rms = std::sqrt(rms / double(n));
-    h.shift_ = centroid;
-    h.scale_ = rms > 0 ? rms : 1.0;
-    h.centres_.resize(n);
-    for (size_t i = 0; i < n; ++i)
-        h.centres_[i] = (pts[i] - centroid) / h.scale_;
+    const double ownScale = rms > 0 ? rms : 1.0;
+    // In mm the fit's value at centre i is -smoothing x scale^3 x alpha_i (alpha in mm^-2). The
+    // fit is defined in its own normalisation (scale ownScale): solved in another one (scale s),
+    // the value's smoothing is the same in mm^3 (/ s^3) and the gradient's in mm^3 / ownScale^2
+    // (/ s), and the function is the same (the kernel |x|^3 is homogeneous).
+    const double smoothingMm3 =
+        std::min(smoothing * ownScale * ownScale * ownScale, maxSmoothingMm3);
 
-    // In mm the fit's value at centre i is -smoothing x scale^3 x alpha_i (alpha in mm^-2).
-    const double scale3 = h.scale_ * h.scale_ * h.scale_;
-    smoothing = std::min(smoothing, maxSmoothingMm3 / scale3);
-    const Eigen::Index dim = Eigen::Index(4 * n + 4);
-    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(dim, dim);
-    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(dim);
-    for (size_t i = 0; i < n; ++i) {
-        const Eigen::Index ri = Eigen::Index(4 * i);
-        for (size_t k = 0; k < n; ++k) {
-            const Eigen::Index ck = Eigen::Index(4 * k);
-            const Vec3 d = h.centres_[i] - h.centres_[k];
-            const double r = d.norm();
-            const Vec3 gradPhi = 3.0 * r * d;
-            Mat3 hess = Mat3::Zero();
-            if (r > 0) hess = 3.0 * (r * Mat3::Identity() + d * d.transpose() / r);
-            A(ri, ck) = r * r * r;
-            A.block<1, 3>(ri, ck + 1) = -gradPhi.transpose();
-            A.block<3, 1>(ri + 1, ck) = gradPhi;
-            A.block<3, 3>(ri + 1, ck + 1) = -hess;
+    Hrbf h;
+    HrbfSolveStats stats;
+    std::vector<double> valueSmoothing(n), gradientSmoothing(n);
+    auto normalise = [&](const Vec3& shift, double scale) {
+        h.shift_ = shift;
+        h.scale_ = scale;
+        h.centres_.resize(n);
+        const double value = smoothingMm3 / (scale * scale * scale);
+        const double gradient = smoothingMm3 / (ownScale * ownScale * scale);
+        for (size_t i = 0; i < n; ++i) {
+            h.centres_[i] = (pts[i] - shift) / scale;
+            const double factor = smoothingFactors.empty() ? 1.0 : smoothingFactors[keptFrom[i]];
+            valueSmoothing[i] = value * factor;
+            gradientSmoothing[i] = gradient * factor;
         }
-        const Eigen::Index cp = Eigen::Index(4 * n);
-        A.block<1, 3>(ri, cp) = h.centres_[i].transpose();
-        A(ri, cp + 3) = 1.0;
-        A.block<3, 3>(ri + 1, cp) = Mat3::Identity();
-        // Symmetric counterpart: orthogonality of the coefficients to the polynomial space.
-        A.block<3, 1>(cp, ri) = h.centres_[i];
-        A.block<3, 3>(cp, ri + 1) = Mat3::Identity();
-        A(cp + 3, ri) = 1.0;
-        rhs.segment<3>(ri + 1) = nrm[i];
-        // Regularisation (Carr et al. 2001): the surface may pass near, not through, noisy
-        // points and normals, which keeps it free of wrinkles between centres.
-        const double pointSmoothing =
-            smoothingFactors.empty() ? smoothing : smoothing * smoothingFactors[keptFrom[i]];
-        A(ri, ri) += pointSmoothing;
-        for (int a = 1; a <= 3; ++a)
-            A(ri + a, ri + a) -= pointSmoothing;
+    };
+    Eigen::VectorXd x;
+    std::shared_ptr<const HrbfFactorization> factorization;
+    // Nearly the same points as a reused factorisation: solve in its normalisation, where the
+    // system differs from the factorised one only in the rows and columns of the moved points.
+    if (reuse && reuse->centres.size() == n) {
+        normalise(reuse->shift, reuse->scale);
+        std::vector<Eigen::Index> moved;
+        for (size_t i = 0; i < n; ++i)
+            if (h.centres_[i] != reuse->centres[i] || valueSmoothing[i] != reuse->valueSmoothing[i])
+                for (int a = 0; a < 4; ++a)
+                    moved.push_back(Eigen::Index(4 * i + size_t(a)));
+        const double dim = double(4 * n + 4);
+        if (dim >= kMinUpdateUnknowns &&
+            2.0 * double(moved.size()) <= kMaxUpdateRankFraction * dim) {
+            const FitSystem sys = fitSystem(h.centres_, nrm, valueSmoothing, gradientSmoothing);
+            const FitSystem ref =
+                fitSystem(reuse->centres, nrm, reuse->valueSmoothing, reuse->gradientSmoothing);
+            const double rhsNorm = std::max(1.0, sys.rhs.norm());
+            const LowRankUpdateSolver update(reuse->lu, sys.A, ref.A, moved);
+            x = update.solve(sys.rhs);
+            for (int it = 0; it < kMaxUpdateRefinements &&
+                             (sys.rhs - sys.A * x).norm() / rhsNorm >= kMaxUpdateResidual;
+                 ++it) {
+                x += update.solve(sys.rhs - sys.A * x);
+                ++stats.refinements;
+            }
+            if (x.allFinite() && (sys.rhs - sys.A * x).norm() / rhsNorm < kMaxUpdateResidual)
+                factorization = reuse;
+        }
     }
-    const Eigen::PartialPivLU<Eigen::MatrixXd> lu(A);
-    const Eigen::VectorXd x = lu.solve(rhs);
-    const double residual = (A * x - rhs).norm() / std::max(1.0, rhs.norm());
-    if (!x.allFinite() || residual > 1e-6)
-        throw Error("HRBF fit: the system is singular (residual " + std::to_string(residual) +
-                    "); points may be degenerate (coplanar with opposing normals?)");
+    if (!factorization) {
+        // A fresh fit: its own normalisation and a new LU.
+        normalise(centroid, ownScale);
+        const FitSystem sys = fitSystem(h.centres_, nrm, valueSmoothing, gradientSmoothing);
+        auto fresh = std::make_shared<HrbfFactorization>();
+        fresh->lu.compute(sys.A);
+        x = fresh->lu.solve(sys.rhs);
+        stats.factorized = true;
+        const double residual = (sys.A * x - sys.rhs).norm() / std::max(1.0, sys.rhs.norm());
+        if (!x.allFinite() || residual > 1e-6)
+            throw Error("HRBF fit: the system is singular (residual " + std::to_string(residual) +
+                        "); points may be degenerate (coplanar with opposing normals?)");
+        fresh->shift = h.shift_;
+        fresh->scale = h.scale_;
+        fresh->centres = h.centres_;
+        fresh->valueSmoothing = valueSmoothing;
+        fresh->gradientSmoothing = gradientSmoothing;
+        factorization = std::move(fresh);
+    }
+    if (statsOut) *statsOut = stats;
+    // Kept only where it can be reused: small systems' LUs would hold memory for nothing.
+    if (factorizationOut)
+        *factorizationOut = double(4 * n + 4) >= kMinUpdateUnknowns ? factorization : nullptr;
     h.alpha_.resize(n);
     h.beta_.resize(n);
     for (size_t k = 0; k < n; ++k) {

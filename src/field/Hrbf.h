@@ -20,9 +20,21 @@
 #include "core/Types.h"
 
 #include <limits>
+#include <memory>
 #include <vector>
 
 namespace handvdb {
+
+/// @brief One fit's LU factorisation, with the normalised centres and smoothing it was made for:
+/// a later fit of the same number of points, some of them moved, is solved with it by a low-rank
+/// update (Hrbf::fit's `reuse`) instead of a new factorisation.
+class HrbfFactorization;
+
+/// What Hrbf::fit did with its system.
+struct HrbfSolveStats {
+    bool factorized = false; ///< a new LU (false: solved with the reused factorisation)
+    int refinements = 0;     ///< refinement steps after the update solve
+};
 
 class Hrbf {
   public:
@@ -38,10 +50,23 @@ class Hrbf {
     /// 100 mm across a thousand times more than one 10 mm across. maxSmoothingMm3 caps that.
     /// smoothingFactors (empty, or one per centre) scales the smoothing point by point: 0
     /// interpolates that point exactly, 1 smooths it fully; a merged point keeps the first's.
+    ///
+    /// reuse (optional): an earlier fit's factorisation (factorizationOut). When this fit has as
+    /// many points after merging, it is solved in that fit's normalisation, where its system
+    /// differs only in the rows and columns of the points that moved (or changed smoothing); while
+    /// their rank (8 per point) is below a tenth of the system, by the Woodbury identity on the
+    /// reused LU (O(N^2 k) instead of O(N^3)), accepted when the relative residual is below 1e-11
+    /// (two refinement steps at most), otherwise by a new LU as without it. The fitted function is
+    /// the same either way up to rounding: the kernel is homogeneous, so the normalisation does
+    /// not change it. factorizationOut (optional): the factorisation to reuse next time (the
+    /// reused one, or the new LU; none below 1,000 unknowns, where a new LU is as cheap).
     static Hrbf fit(const std::vector<Vec3>& centres, const std::vector<Vec3>& normals,
                     double duplicateToleranceMm = 1e-6, double smoothing = 0.0,
                     double maxSmoothingMm3 = std::numeric_limits<double>::infinity(),
-                    const std::vector<double>& smoothingFactors = {});
+                    const std::vector<double>& smoothingFactors = {},
+                    const std::shared_ptr<const HrbfFactorization>& reuse = {},
+                    std::shared_ptr<const HrbfFactorization>* factorizationOut = nullptr,
+                    HrbfSolveStats* statsOut = nullptr);
 
     /// Builds an HRBF from stored coefficients (as written by the rig file).
     static Hrbf fromCoefficients(std::vector<Vec3> centres, std::vector<double> alpha,

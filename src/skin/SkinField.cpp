@@ -553,7 +553,7 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
     for (uint32_t i = 0; i < skin.points.size(); ++i)
         members[skin.points[i].region].push_back(i);
     std::vector<SkinFitCache::Entry> fits(nRegions);
-    std::vector<char> solved(nRegions, 0);
+    std::vector<char> solved(nRegions, 0); // 1: a new LU, 2: the last one updated
     tbb::parallel_for(size_t(0), nRegions, [&](size_t r) {
         const SkinRegion& region = skin.regions[r];
         const Rigid regionFromWorld = worldFromBone[size_t(region.bone)].inverse();
@@ -570,6 +570,7 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
             add(i);
         if (e.points.size() < kMinFitPoints) return;
         e.normals = smoothedNormals(e.points, e.normals, skinNormalSmoothingMm(region.kind));
+        std::shared_ptr<const HrbfFactorization> lastFactorization;
         if (cache) {
             const SkinFitCache::Entry* old = cache->find(r);
             if (old && old->ownCount == e.ownCount && old->points == e.points &&
@@ -577,16 +578,19 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
                 e.hrbf = old->hrbf;
                 return;
             }
+            if (old) lastFactorization = old->factorization; // updated for the moved points
         }
         // Own points are approximated, the neighbours' interpolated: where two regions overlap
         // both surfaces then pass through the points of each, and neither buries the other's.
         std::vector<double> smoothingFactors(e.points.size(), 0.0);
         std::fill(smoothingFactors.begin(), smoothingFactors.begin() + long(e.ownCount), 1.0);
         try {
+            HrbfSolveStats solve;
             e.hrbf = std::make_shared<const Hrbf>(
                 Hrbf::fit(e.points, e.normals, kDuplicateMm, kFitSmoothing,
-                          skinMaxFitSmoothingMm3(region.kind), smoothingFactors));
-            solved[r] = 1;
+                          skinMaxFitSmoothingMm3(region.kind), smoothingFactors, lastFactorization,
+                          cache ? &e.factorization : nullptr, &solve));
+            solved[r] = solve.factorized ? 1 : 2;
         } catch (const Error&) {
             e.hrbf.reset(); // singular: the neighbours and the minimum layer cover it
         }
@@ -612,6 +616,7 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         const SkinRegion& region = skin.regions[r];
         ++stats.regions;
         if (solved[r]) stats.refittedRegions.push_back(uint32_t(r));
+        stats.updatedRegions += solved[r] == 2;
         const long own = long(fits[r].ownCount);
         regions.emplace_back(
             fits[r].hrbf, std::vector<Vec3>(fits[r].points.begin(), fits[r].points.begin() + own),

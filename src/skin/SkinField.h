@@ -6,6 +6,7 @@
 /// thickness, so that no organ ever pokes through. World mm, negative inside.
 
 #include "field/Field.h"
+#include "field/Hrbf.h"
 #include "skin/InternalField.h"
 #include "skin/SkinPassThrough.h"
 #include "skin/SkinPoints.h"
@@ -193,14 +194,18 @@ class SkinPrimitive : public FieldPrimitive {
 
 /// @brief Fitted region HRBFs kept between frames. A region whose fit points and normals, in its
 /// own bone's frame, are the same as when it was last fitted (after rounding to 1e-5 mm and 1e-7)
-/// reuses that fit: it moved rigidly, and the kernel is invariant under rigid motion. The result
-/// is the same as a fresh fit, so frames do not depend on which frames came before.
+/// reuses that fit: it moved rigidly, and the kernel is invariant under rigid motion; that result
+/// is the same as a fresh fit bit for bit. A region some of whose points moved otherwise is
+/// solved with its last factorisation updated for them (Hrbf::fit's `reuse`), the same as a
+/// fresh fit up to rounding (1e-11 of the system's residual), so frames do not depend on which
+/// frames came before but for that rounding.
 class SkinFitCache {
   public:
     struct Entry {
         std::vector<Vec3> points, normals; ///< fitted: own and overlap, region frame
         size_t ownCount = 0;               ///< the first ownCount points are the region's own
         std::shared_ptr<const Hrbf> hrbf;
+        std::shared_ptr<const HrbfFactorization> factorization; ///< for the next refit
     };
     const Entry* find(size_t region) const;
     void store(size_t region, Entry entry);
@@ -214,6 +219,8 @@ struct SkinFrameStats {
     /// Of those, the ones solved this frame (the rest came from the cache): indices into
     /// rig.skin.regions.
     std::vector<uint32_t> refittedRegions;
+    /// Of those, the ones solved with their last factorisation updated (no new LU).
+    size_t updatedRegions = 0;
     size_t points = 0;        ///< control points
     size_t keptPoints = 0;    ///< exposed this frame
     size_t contactPoints = 0; ///< thickness shortened by another digit
