@@ -296,11 +296,12 @@ TEST(Hrbf, ReusedFactorizationGivesTheFreshFit) {
         Hrbf::fit(p, n, 1e-6, smoothing, cap, factors, {}, &first, &stats);
         EXPECT_TRUE(stats.factorized);
         ASSERT_TRUE(first);
-        auto compare = [&](const std::vector<Vec3>& q, bool expectUpdate) {
+        auto compare = [&](const std::vector<Vec3>& q, bool expectUpdate,
+                           const std::vector<Vec3>& normals) {
             std::shared_ptr<const HrbfFactorization> next;
             const Hrbf reused =
-                Hrbf::fit(q, n, 1e-6, smoothing, cap, factors, first, &next, &stats);
-            const Hrbf fresh = Hrbf::fit(q, n, 1e-6, smoothing, cap, factors);
+                Hrbf::fit(q, normals, 1e-6, smoothing, cap, factors, first, &next, &stats);
+            const Hrbf fresh = Hrbf::fit(q, normals, 1e-6, smoothing, cap, factors);
             EXPECT_EQ(!stats.factorized, expectUpdate) << "cap " << cap;
             EXPECT_EQ(next == first, expectUpdate) << "cap " << cap;
             double worst = 0;
@@ -316,11 +317,16 @@ TEST(Hrbf, ReusedFactorizationGivesTheFreshFit) {
         std::vector<Vec3> fewMoved = p;
         for (size_t i = 0; i < 5; ++i)
             fewMoved[i * 37] += Vec3(0.4, -0.3, 0.5);
-        compare(fewMoved, true);
+        compare(fewMoved, true, n);
         std::vector<Vec3> allMoved = p;
         for (Vec3& x : allMoved)
             x *= 1.01;
-        compare(allMoved, false);
+        compare(allMoved, false, n);
+        // The same points with other normals: the same matrix, solved with the old LU alone.
+        std::vector<Vec3> turned = n;
+        for (size_t i = 0; i < 5; ++i)
+            turned[i * 41] = (turned[i * 41] + Vec3(0.1, 0.0, 0.0)).normalized();
+        compare(p, true, turned);
     }
     // A different number of points: a new LU.
     std::vector<Vec3> p, n;

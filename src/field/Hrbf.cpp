@@ -225,13 +225,17 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
             const FitSystem ref =
                 fitSystem(reuse->centres, nrm, reuse->valueSmoothing, reuse->gradientSmoothing);
             const double rhsNorm = std::max(1.0, sys.rhs.norm());
-            const LowRankUpdateSolver update(reuse->lu, sys.A, ref.A, moved);
-            x = update.solve(sys.rhs);
-            for (int it = 0; it < kMaxUpdateRefinements &&
-                             (sys.rhs - sys.A * x).norm() / rhsNorm >= kMaxUpdateResidual;
-                 ++it) {
-                x += update.solve(sys.rhs - sys.A * x);
-                ++stats.refinements;
+            if (moved.empty()) { // only the normals changed: the same matrix
+                x = reuse->lu.solve(sys.rhs);
+            } else {
+                const LowRankUpdateSolver update(reuse->lu, sys.A, ref.A, moved);
+                x = update.solve(sys.rhs);
+                for (int it = 0; it < kMaxUpdateRefinements &&
+                                 (sys.rhs - sys.A * x).norm() / rhsNorm >= kMaxUpdateResidual;
+                     ++it) {
+                    x += update.solve(sys.rhs - sys.A * x);
+                    ++stats.refinements;
+                }
             }
             if (x.allFinite() && (sys.rhs - sys.A * x).norm() / rhsNorm < kMaxUpdateResidual)
                 factorization = reuse;
