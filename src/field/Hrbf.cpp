@@ -222,22 +222,26 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
         if (dim >= kMinUpdateUnknowns &&
             2.0 * double(moved.size()) <= kMaxUpdateRankFraction * dim) {
             const FitSystem sys = fitSystem(h.centres_, nrm, valueSmoothing, gradientSmoothing);
-            const FitSystem ref =
-                fitSystem(reuse->centres, nrm, reuse->valueSmoothing, reuse->gradientSmoothing);
             const double rhsNorm = std::max(1.0, sys.rhs.norm());
+            Eigen::VectorXd residual;
             if (moved.empty()) { // only the normals changed: the same matrix
                 x = reuse->lu.solve(sys.rhs);
+                residual = sys.rhs - sys.A * x;
             } else {
+                const FitSystem ref =
+                    fitSystem(reuse->centres, nrm, reuse->valueSmoothing, reuse->gradientSmoothing);
                 const LowRankUpdateSolver update(reuse->lu, sys.A, ref.A, moved);
                 x = update.solve(sys.rhs);
-                for (int it = 0; it < kMaxUpdateRefinements &&
-                                 (sys.rhs - sys.A * x).norm() / rhsNorm >= kMaxUpdateResidual;
+                residual = sys.rhs - sys.A * x;
+                for (int it = 0;
+                     it < kMaxUpdateRefinements && residual.norm() / rhsNorm >= kMaxUpdateResidual;
                      ++it) {
-                    x += update.solve(sys.rhs - sys.A * x);
+                    x += update.solve(residual);
+                    residual = sys.rhs - sys.A * x;
                     ++stats.refinements;
                 }
             }
-            if (x.allFinite() && (sys.rhs - sys.A * x).norm() / rhsNorm < kMaxUpdateResidual)
+            if (x.allFinite() && residual.norm() / rhsNorm < kMaxUpdateResidual)
                 factorization = reuse;
         }
     }
