@@ -197,7 +197,7 @@ class SkinPrimitive : public FieldPrimitive {
 /// reuses that fit: it moved rigidly, and the kernel is invariant under rigid motion; that result
 /// is the same as a fresh fit bit for bit. A region some of whose points moved otherwise is
 /// solved with its last factorisation updated for them (Hrbf::fit's `reuse`), the same as a
-/// fresh fit up to rounding (1e-11 of the system's residual), so frames do not depend on which
+/// fresh fit up to rounding (1e-10 of the system's residual), so frames do not depend on which
 /// frames came before but for that rounding.
 class SkinFitCache {
   public:
