@@ -282,63 +282,90 @@ TEST(Hrbf, IllConditionedFitKeepsDoublePrecision) {
 }
 
 // A refit with a reused factorisation (the skin's regions between frames) is the fit a fresh
-// solve gives: a few points moved, solved by the low-rank update in the old normalisation, the
-// same function within 1e-8 mm (in double precision); many moved, or a different number of
-// points, a new LU. Smoothed (capped, as the skin's regions are) and not.
+// solve gives: a few points moved, dropped or added anywhere in the list, solved by the low-rank
+// update in the old normalisation, the same function within 1e-8 mm (in double precision); many
+// moved or dropped, a new LU. Smoothed (capped, as the skin's regions are) and not.
 TEST(Hrbf, ReusedFactorizationGivesTheFreshFit) {
+    // 540 ellipsoid points; the first fit leaves out every 27th (520 points, 2,084 unknowns: the
+    // update's range), so that later fits can add some of them back.
+    std::vector<Vec3> all, allNormals;
+    ellipsoidPoints(Vec3(25, 15, 9), 540, all, allNormals);
+    // As the skin's regions: most points approximated (factor 1), some interpolated (0).
+    auto subset = [&](auto keep, std::vector<Vec3>& q, std::vector<Vec3>& qn,
+                      std::vector<double>& factors) {
+        q.clear();
+        qn.clear();
+        factors.clear();
+        for (size_t i = 0; i < all.size(); ++i)
+            if (keep(i)) {
+                q.push_back(all[i]);
+                qn.push_back(allNormals[i]);
+                factors.push_back(i % 5 == 0 ? 0.0 : 1.0);
+            }
+    };
+    std::vector<Vec3> p, n;
+    std::vector<double> pf;
+    subset([](size_t i) { return i % 27 != 13; }, p, n, pf);
+    ASSERT_EQ(p.size(), 520u);
     for (const double cap : {std::numeric_limits<double>::infinity(), 10.0}) {
-        std::vector<Vec3> p, n;
-        ellipsoidPoints(Vec3(25, 15, 9), 520, p, n); // 2,084 unknowns: the update's range
-        const std::vector<double> factors(p.size(), 1.0);
         const double smoothing = std::isinf(cap) ? 0.0 : 0.01;
         std::shared_ptr<const HrbfFactorization> first;
         HrbfSolveStats stats;
-        Hrbf::fit(p, n, 1e-6, smoothing, cap, factors, {}, &first, &stats);
+        Hrbf::fit(p, n, 1e-6, smoothing, cap, pf, {}, &first, &stats);
         EXPECT_TRUE(stats.factorized);
         ASSERT_TRUE(first);
-        auto compare = [&](const std::vector<Vec3>& q, bool expectUpdate,
-                           const std::vector<Vec3>& normals) {
+        auto compare = [&](const char* what, const std::vector<Vec3>& q,
+                           const std::vector<Vec3>& normals, const std::vector<double>& factors,
+                           bool expectUpdate, size_t dropped = 0, size_t added = 0) {
+            SCOPED_TRACE(std::string(what) + ", cap " + std::to_string(cap));
             std::shared_ptr<const HrbfFactorization> next;
             const Hrbf reused =
                 Hrbf::fit(q, normals, 1e-6, smoothing, cap, factors, first, &next, &stats);
             const Hrbf fresh = Hrbf::fit(q, normals, 1e-6, smoothing, cap, factors);
-            EXPECT_EQ(!stats.factorized, expectUpdate) << "cap " << cap;
-            EXPECT_EQ(next == first, expectUpdate) << "cap " << cap;
+            EXPECT_EQ(!stats.factorized, expectUpdate);
+            EXPECT_EQ(next == first, expectUpdate);
+            if (expectUpdate) {
+                EXPECT_EQ(stats.droppedSlots, dropped);
+                EXPECT_EQ(stats.addedPoints, added);
+            }
             double worst = 0;
             for (size_t i = 0; i < q.size(); ++i)
                 for (const double t : {-3.0, 0.0, 3.0}) {
                     Vec3 g1, g2;
-                    const Vec3 x = q[i] + t * n[i];
+                    const Vec3 x = q[i] + t * normals[i];
                     worst = std::max(worst, std::abs(reused.valueAndGradientDouble(x, g1) -
                                                      fresh.valueAndGradientDouble(x, g2)));
                 }
-            EXPECT_LT(worst, 1e-8) << "cap " << cap;
+            EXPECT_LT(worst, 1e-8);
         };
         std::vector<Vec3> fewMoved = p;
         for (size_t i = 0; i < 5; ++i)
             fewMoved[i * 37] += Vec3(0.4, -0.3, 0.5);
-        compare(fewMoved, true, n);
+        compare("five moved", fewMoved, n, pf, true);
         std::vector<Vec3> allMoved = p;
         for (Vec3& x : allMoved)
             x *= 1.01;
-        compare(allMoved, false, n);
+        compare("all moved", allMoved, n, pf, false);
         // The same points with other normals: the same matrix, solved with the old LU alone.
         std::vector<Vec3> turned = n;
         for (size_t i = 0; i < 5; ++i)
             turned[i * 41] = (turned[i * 41] + Vec3(0.1, 0.0, 0.0)).normalized();
-        compare(p, true, turned);
+        compare("turned normals", p, turned, pf, true);
+        // Points dropped and added in the middle of the list (the later ones shift): the
+        // unchanged points keep their slots.
+        std::vector<Vec3> q, qn;
+        std::vector<double> qf;
+        subset([](size_t i) { return i % 27 != 13 && i != 100 && i != 301; }, q, qn, qf);
+        compare("two dropped", q, qn, qf, true, 2, 0);
+        subset([](size_t i) { return i % 27 != 13 || i == 40 || i == 229 || i == 499; }, q, qn, qf);
+        compare("three added", q, qn, qf, true, 0, 3);
+        subset([](size_t i) { return (i % 27 != 13 && i != 77) || i == 310; }, q, qn, qf);
+        for (size_t i = 0; i < 3; ++i)
+            q[50 + 90 * i] += Vec3(-0.2, 0.3, 0.1);
+        compare("moved, dropped and added", q, qn, qf, true, 0, 0); // the added one takes a slot
+        subset([](size_t i) { return i % 27 != 13 && i % 7 != 3; }, q, qn, qf);
+        compare("a seventh dropped", q, qn, qf, false); // rank 8 x 74, above a tenth of the system
     }
-    // A different number of points: a new LU.
-    std::vector<Vec3> p, n;
-    ellipsoidPoints(Vec3(25, 15, 9), 520, p, n);
-    std::shared_ptr<const HrbfFactorization> first;
-    Hrbf::fit(p, n, 1e-6, 0.0, std::numeric_limits<double>::infinity(), {}, {}, &first);
-    ASSERT_TRUE(first);
-    p.pop_back();
-    n.pop_back();
-    HrbfSolveStats stats;
-    Hrbf::fit(p, n, 1e-6, 0.0, std::numeric_limits<double>::infinity(), {}, first, nullptr, &stats);
-    EXPECT_TRUE(stats.factorized);
     // Below 2,000 unknowns no factorisation is kept: a new LU is cheaper than keeping one.
     std::vector<Vec3> small, smallNormals;
     ellipsoidPoints(Vec3(25, 15, 9), 300, small, smallNormals); // 1,204 unknowns

@@ -1046,3 +1046,47 @@ TEST(Skin, IncrementalRefitMatchesFullRefit) {
         }
     }
 }
+
+// MyoHand's wrist region (866 points, 3,468 unknowns) keeps its factorisation, and the index
+// wave's frames solve it by updating that for the points that moved, were dropped (no longer
+// exposed) or were added since. Frame 2 drops two of its points since the rest pose, frame 3
+// moves some: both are updated, and the skin function is the fresh frames' (docs/skin.md,
+// "Incremental frames"; Hrbf.ReusedFactorizationGivesTheFreshFit).
+TEST(Skin, UpdatedFactorisationsGiveTheFreshSkinMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    const Rig& rig = myohandSkinRig(dir);
+    auto skinFor = [&](const Pose& pose, SkinFitCache* cache, SkinFrameStats& stats) {
+        const std::vector<Rigid> world = worldFromBone(rig, pose);
+        const auto internal = skinInternalField(rig, world, 4.0);
+        return skinField(rig, world, internal, internal->organs().front(), 4.0, cache, &stats);
+    };
+    SkinFitCache cache;
+    SkinFrameStats stats;
+    skinFor(restPose(rig), &cache, stats);
+    EXPECT_EQ(stats.updatedRegions, 0u);
+    for (const int frame : {2, 3}) {
+        SCOPED_TRACE("wave frame " + std::to_string(frame));
+        SkinFrameStats cachedStats, freshStats;
+        const Pose pose = animationPose(rig, "index-wave", frame);
+        const OrganField cached = skinFor(pose, &cache, cachedStats);
+        const OrganField fresh = skinFor(pose, nullptr, freshStats);
+        EXPECT_GE(cachedStats.updatedRegions, 1u);
+        EXPECT_EQ(freshStats.updatedRegions, 0u);
+        // On and around the skin: its flood's seeds and points 1.5 mm off them.
+        double worst = 0;
+        size_t compared = 0;
+        for (const Vec3& p : fresh.surfacePoints())
+            for (const Vec3& d :
+                 {Vec3(0, 0, 0), Vec3(1.5, 0, 0), Vec3(0, -1.5, 0), Vec3(0, 0, 1.5)}) {
+                worst = std::max(worst, std::abs(cached.value(p + d) - fresh.value(p + d)));
+                ++compared;
+            }
+        EXPECT_GT(compared, 1000u);
+        EXPECT_LT(worst, 1e-4);
+        std::printf("frame %d: %zu of %zu regions solved, %zu updated; skin within %.2g mm of "
+                    "the fresh frame's at %zu points\n",
+                    frame, cachedStats.refittedRegions.size(), cachedStats.regions,
+                    cachedStats.updatedRegions, worst, compared);
+    }
+}

@@ -10,8 +10,12 @@
 #endif
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <functional>
+#include <map>
 #include <numeric>
+#include <optional>
 #include <utility>
 
 namespace handvdb {
@@ -103,17 +107,18 @@ FitSystem fitSystem(const std::vector<Vec3>& centres, const std::vector<Vec3>& n
     return sys;
 }
 
-// Solves A x = b where A differs from the factorised Aref only in the rows and columns `moved`
-// (matrix indices, centres' rows only): A - Aref = U V^T with U = [E, C], V^T = [R; E^T], R the
-// changed rows (changedRows = A - Aref there), C the changed columns without those rows (R^T:
-// both systems are symmetric), E the moved indices' unit columns (Woodbury identity). Costs
-// 2 |moved| triangular solves with the reference LU and a small dense solve instead of an O(N^3)
+// Solves A x = b where A differs from a reference matrix Aref, whose solve is given, only in the
+// rows and columns `moved` (matrix indices, centres' rows only): A - Aref = U V^T with U = [E, C],
+// V^T = [R; E^T], R the changed rows (changedRows = A - Aref there), C the changed columns without
+// those rows (R^T: both systems are symmetric), E the moved indices' unit columns (Woodbury
+// identity). Costs 2 |moved| reference solves and a small dense solve instead of an O(N^3)
 // factorisation.
 class LowRankUpdateSolver {
   public:
-    LowRankUpdateSolver(const Eigen::PartialPivLU<Eigen::MatrixXd>& luRef,
-                        Eigen::MatrixXd changedRows, const std::vector<Eigen::Index>& moved)
-        : luRef_(luRef), moved_(moved), rows_(std::move(changedRows)) {
+    using ReferenceSolve = std::function<Eigen::MatrixXd(const Eigen::MatrixXd&)>;
+    LowRankUpdateSolver(ReferenceSolve solveRef, Eigen::MatrixXd changedRows,
+                        const std::vector<Eigen::Index>& moved)
+        : solveRef_(std::move(solveRef)), moved_(moved), rows_(std::move(changedRows)) {
         const Eigen::Index dim = rows_.cols(), m = Eigen::Index(moved.size());
         Eigen::MatrixXd U = Eigen::MatrixXd::Zero(dim, 2 * m);
         for (Eigen::Index j = 0; j < m; ++j) {
@@ -122,11 +127,11 @@ class LowRankUpdateSolver {
         }
         for (Eigen::Index j = 0; j < m; ++j)
             U.block(moved[size_t(j)], m, 1, m).setZero(); // those rows are in rows_
-        Z_ = luRef_.solve(U);
+        Z_ = solveRef_(U);
         capacitance_.compute(Eigen::MatrixXd::Identity(2 * m, 2 * m) + applyVt(Z_));
     }
     Eigen::VectorXd solve(const Eigen::VectorXd& b) const {
-        const Eigen::VectorXd y = luRef_.solve(b);
+        const Eigen::VectorXd y = solveRef_(b);
         return y - Z_ * capacitance_.solve(applyVt(y));
     }
 
@@ -140,11 +145,65 @@ class LowRankUpdateSolver {
             out.row(m + j) = X.row(moved_[size_t(j)]);
         return out;
     }
-    const Eigen::PartialPivLU<Eigen::MatrixXd>& luRef_;
+    ReferenceSolve solveRef_;
     std::vector<Eigen::Index> moved_;
     Eigen::MatrixXd rows_, Z_;
     Eigen::PartialPivLU<Eigen::MatrixXd> capacitance_;
 };
+
+// Where a fit's points go in the system of a reused factorisation (its "slots", one per centre it
+// was made for). A point equal to a slot's centre (with the same smoothing) takes that slot; the
+// other points take the remaining slots in order (moved points), and those left over are added
+// after the slots (before the polynomial). Slots left without a point are dropped: their rows
+// and columns become the identity's, so their coefficients are zero.
+struct SlotAssignment {
+    std::vector<size_t> blockOfPoint; ///< per point: its slot, or slots + j for the j-th added
+    std::vector<bool> dropped;        ///< per slot
+    std::vector<size_t> changed;      ///< blocks whose rows differ from the reference's, ascending
+    size_t added = 0;
+};
+SlotAssignment assignSlots(const std::vector<Vec3>& slotCentres,
+                           const std::vector<double>& slotSmoothing,
+                           const std::vector<Vec3>& centres, const std::vector<double>& smoothing) {
+    using Key = std::array<double, 4>;
+    std::map<Key, size_t> slotOf;
+    for (size_t s = 0; s < slotCentres.size(); ++s)
+        slotOf.emplace(
+            Key{slotCentres[s].x(), slotCentres[s].y(), slotCentres[s].z(), slotSmoothing[s]}, s);
+    const size_t slots = slotCentres.size(), none = std::numeric_limits<size_t>::max();
+    SlotAssignment a;
+    a.blockOfPoint.assign(centres.size(), none);
+    std::vector<bool> taken(slots, false);
+    for (size_t i = 0; i < centres.size(); ++i) {
+        const auto it =
+            slotOf.find(Key{centres[i].x(), centres[i].y(), centres[i].z(), smoothing[i]});
+        if (it != slotOf.end() && !taken[it->second]) {
+            a.blockOfPoint[i] = it->second;
+            taken[it->second] = true;
+        }
+    }
+    size_t nextFree = 0;
+    for (size_t i = 0; i < centres.size(); ++i) {
+        if (a.blockOfPoint[i] != none) continue;
+        while (nextFree < slots && taken[nextFree])
+            ++nextFree;
+        if (nextFree < slots) {
+            a.blockOfPoint[i] = nextFree;
+            taken[nextFree] = true;
+        } else {
+            a.blockOfPoint[i] = slots + a.added++;
+        }
+        a.changed.push_back(a.blockOfPoint[i]);
+    }
+    a.dropped.assign(slots, false);
+    for (size_t s = 0; s < slots; ++s)
+        if (!taken[s]) {
+            a.dropped[s] = true;
+            a.changed.push_back(s);
+        }
+    std::sort(a.changed.begin(), a.changed.end());
+    return a;
+}
 
 // A reused factorisation is worth it while the points that moved since it was made give an update
 // of rank (8 per point) below this fraction of the system, and on systems of at least this many
@@ -223,54 +282,107 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
         }
     };
     Eigen::VectorXd x;
+    // Point i's coefficients are x's block blockOf[i] (4 unknowns), the polynomial's at polyAt.
+    std::vector<size_t> blockOf(n);
+    std::iota(blockOf.begin(), blockOf.end(), size_t(0));
+    Eigen::Index polyAt = Eigen::Index(4 * n);
     std::shared_ptr<const HrbfFactorization> factorization;
-    // Nearly the same points as a reused factorisation: solve in its normalisation, where the
-    // system differs from the factorised one only in the rows and columns of the moved points.
-    if (reuse && reuse->centres.size() == n) {
+    // Nearly the same points as a reused factorisation: solve in its normalisation and in its
+    // slots' order, where the system differs from the factorised one only in the rows and columns
+    // of the points that moved, were dropped or were added.
+    if (reuse) {
         normalise(reuse->shift, reuse->scale);
-        std::vector<size_t> movedCentres;
+        const size_t slots = reuse->centres.size();
+        const SlotAssignment assigned =
+            assignSlots(reuse->centres, reuse->valueSmoothing, h.centres_, valueSmoothing);
+        const size_t blocks = slots + assigned.added;
+        const Eigen::Index refDim = Eigen::Index(4 * slots + 4), dim = Eigen::Index(4 * blocks + 4);
         std::vector<Eigen::Index> moved;
-        for (size_t i = 0; i < n; ++i)
-            if (h.centres_[i] != reuse->centres[i] ||
-                valueSmoothing[i] != reuse->valueSmoothing[i]) {
-                movedCentres.push_back(i);
-                for (int a = 0; a < 4; ++a)
-                    moved.push_back(Eigen::Index(4 * i + size_t(a)));
+        for (size_t b : assigned.changed)
+            for (int a = 0; a < 4; ++a)
+                moved.push_back(Eigen::Index(4 * b + size_t(a)));
+        if (double(refDim) >= kMinUpdateUnknowns &&
+            2.0 * double(moved.size()) <= kMaxUpdateRankFraction * double(dim)) {
+            // The system in block order: a dropped slot keeps its old centre in the kernel's
+            // rows, then its rows and columns are replaced by the identity's.
+            std::vector<Vec3> blockCentres(blocks), blockNormals(blocks, Vec3::Zero());
+            std::vector<double> blockValueSmoothing(blocks), blockGradientSmoothing(blocks);
+            for (size_t s = 0; s < slots; ++s) {
+                blockCentres[s] = reuse->centres[s];
+                blockValueSmoothing[s] = reuse->valueSmoothing[s];
+                blockGradientSmoothing[s] = reuse->gradientSmoothing[s];
             }
-        const double dim = double(4 * n + 4);
-        if (dim >= kMinUpdateUnknowns &&
-            2.0 * double(moved.size()) <= kMaxUpdateRankFraction * dim) {
-            const FitSystem sys = fitSystem(h.centres_, nrm, valueSmoothing, gradientSmoothing);
+            for (size_t i = 0; i < n; ++i) {
+                const size_t b = assigned.blockOfPoint[i];
+                blockCentres[b] = h.centres_[i];
+                blockNormals[b] = nrm[i];
+                blockValueSmoothing[b] = valueSmoothing[i];
+                blockGradientSmoothing[b] = gradientSmoothing[i];
+            }
+            FitSystem sys =
+                fitSystem(blockCentres, blockNormals, blockValueSmoothing, blockGradientSmoothing);
+            for (size_t s = 0; s < slots; ++s)
+                if (assigned.dropped[s]) {
+                    const Eigen::Index r = Eigen::Index(4 * s);
+                    sys.A.middleRows(r, 4).setZero();
+                    sys.A.middleCols(r, 4).setZero();
+                    sys.A.block<4, 4>(r, r).setIdentity();
+                }
+            // The reference, extended to the added blocks by the identity: the reused LU on the
+            // slots and the polynomial.
+            auto solveReference = [&reuse, slots, refDim](const Eigen::MatrixXd& b) {
+                const Eigen::Index s4 = Eigen::Index(4 * slots);
+                Eigen::MatrixXd onSlots(refDim, b.cols());
+                onSlots.topRows(s4) = b.topRows(s4);
+                onSlots.bottomRows(4) = b.bottomRows(4);
+                onSlots = reuse->lu.solve(onSlots);
+                Eigen::MatrixXd out = b;
+                out.topRows(s4) = onSlots.topRows(s4);
+                out.bottomRows(4) = onSlots.bottomRows(4);
+                return out;
+            };
             const double rhsNorm = std::max(1.0, sys.rhs.norm());
-            Eigen::VectorXd residual;
-            if (moved.empty()) { // only the normals changed: the same matrix
-                x = reuse->lu.solve(sys.rhs);
-                residual = sys.rhs - sys.A * x;
-            } else {
-                // The change in the moved centres' rows: the new system's minus the reference's.
-                Eigen::MatrixXd changed =
-                    Eigen::MatrixXd::Zero(Eigen::Index(moved.size()), sys.A.cols());
-                for (size_t j = 0; j < movedCentres.size(); ++j) {
-                    const Eigen::Index row = Eigen::Index(4 * j);
-                    writeCentreRows(reuse->centres, reuse->valueSmoothing, reuse->gradientSmoothing,
-                                    movedCentres[j], changed, row);
-                    changed.middleRows(row, 4) =
-                        sys.A.middleRows(Eigen::Index(4 * movedCentres[j]), 4) -
-                        changed.middleRows(row, 4);
+            // Only the normals changed: the same matrix, the reference's solve alone.
+            std::function<Eigen::VectorXd(const Eigen::VectorXd&)> solveUpdate = solveReference;
+            std::optional<LowRankUpdateSolver> update;
+            if (!moved.empty()) {
+                // The changed blocks' rows: the new system's minus the (extended) reference's.
+                Eigen::MatrixXd changed = Eigen::MatrixXd::Zero(Eigen::Index(moved.size()), dim);
+                Eigen::MatrixXd refRows(4, refDim);
+                for (size_t j = 0; j < assigned.changed.size(); ++j) {
+                    const size_t b = assigned.changed[j];
+                    const Eigen::Index row = Eigen::Index(4 * j), col = Eigen::Index(4 * b);
+                    if (b < slots) {
+                        refRows.setZero();
+                        writeCentreRows(reuse->centres, reuse->valueSmoothing,
+                                        reuse->gradientSmoothing, b, refRows, 0);
+                        changed.block(row, 0, 4, refDim - 4) = -refRows.leftCols(refDim - 4);
+                        changed.block(row, dim - 4, 4, 4) = -refRows.rightCols(4);
+                    } else {
+                        changed.block<4, 4>(row, col) = -Eigen::Matrix4d::Identity();
+                    }
+                    changed.middleRows(row, 4) += sys.A.middleRows(col, 4);
                 }
-                const LowRankUpdateSolver update(reuse->lu, std::move(changed), moved);
-                x = update.solve(sys.rhs);
-                residual = sys.rhs - sys.A * x;
-                for (int it = 0;
-                     it < kMaxUpdateRefinements && residual.norm() / rhsNorm >= kMaxUpdateResidual;
-                     ++it) {
-                    x += update.solve(residual);
-                    residual = sys.rhs - sys.A * x;
-                    ++stats.refinements;
-                }
+                update.emplace(solveReference, std::move(changed), moved);
+                solveUpdate = [&update](const Eigen::VectorXd& b) { return update->solve(b); };
             }
-            if (x.allFinite() && residual.norm() / rhsNorm < kMaxUpdateResidual)
+            x = solveUpdate(sys.rhs);
+            Eigen::VectorXd residual = sys.rhs - sys.A * x;
+            for (int it = 0;
+                 it < kMaxUpdateRefinements && residual.norm() / rhsNorm >= kMaxUpdateResidual;
+                 ++it) {
+                x += solveUpdate(residual);
+                residual = sys.rhs - sys.A * x;
+                ++stats.refinements;
+            }
+            if (x.allFinite() && residual.norm() / rhsNorm < kMaxUpdateResidual) {
                 factorization = reuse;
+                blockOf = assigned.blockOfPoint;
+                polyAt = dim - 4;
+                stats.droppedSlots =
+                    size_t(std::count(assigned.dropped.begin(), assigned.dropped.end(), true));
+                stats.addedPoints = assigned.added;
+            }
         }
     }
     if (!factorization) {
@@ -299,11 +411,11 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
     h.alpha_.resize(n);
     h.beta_.resize(n);
     for (size_t k = 0; k < n; ++k) {
-        h.alpha_[k] = x(Eigen::Index(4 * k));
-        h.beta_[k] = x.segment<3>(Eigen::Index(4 * k + 1));
+        h.alpha_[k] = x(Eigen::Index(4 * blockOf[k]));
+        h.beta_[k] = x.segment<3>(Eigen::Index(4 * blockOf[k] + 1));
     }
-    h.a_ = x.segment<3>(Eigen::Index(4 * n));
-    h.b_ = x(Eigen::Index(4 * n + 3));
+    h.a_ = x.segment<3>(polyAt);
+    h.b_ = x(polyAt + 3);
     h.pack();
     return h;
 }

@@ -26,14 +26,16 @@
 namespace handvdb {
 
 /// @brief One fit's LU factorisation, with the normalised centres and smoothing it was made for:
-/// a later fit of the same number of points, some of them moved, is solved with it by a low-rank
-/// update (Hrbf::fit's `reuse`) instead of a new factorisation.
+/// a later fit of nearly the same points (a few moved, added or dropped) is solved with it by a
+/// low-rank update (Hrbf::fit's `reuse`) instead of a new factorisation.
 class HrbfFactorization;
 
 /// What Hrbf::fit did with its system.
 struct HrbfSolveStats {
     bool factorized = false; ///< a new LU (false: solved with the reused factorisation)
     int refinements = 0;     ///< refinement steps after the update solve
+    size_t droppedSlots = 0; ///< the reused factorisation's centres this fit no longer has
+    size_t addedPoints = 0;  ///< points the reused factorisation did not have
 };
 
 class Hrbf {
@@ -51,16 +53,19 @@ class Hrbf {
     /// smoothingFactors (empty, or one per centre) scales the smoothing point by point: 0
     /// interpolates that point exactly, 1 smooths it fully; a merged point keeps the first's.
     ///
-    /// reuse (optional): an earlier fit's factorisation (factorizationOut). When this fit has as
-    /// many points after merging, it is solved in that fit's normalisation, where its system
-    /// differs only in the rows and columns of the points that moved (or changed smoothing); on
-    /// systems of 2,000 unknowns and more, while their rank (8 per point) is below a tenth of the
-    /// system, by the Woodbury identity on the reused LU (O(N^2 k) instead of O(N^3)), accepted
-    /// when the relative residual is below 1e-10 (six refinement steps at most), otherwise by a
-    /// new LU as without it. The fitted function is
-    /// the same either way up to rounding: the kernel is homogeneous, so the normalisation does
-    /// not change it. factorizationOut (optional): the factorisation to reuse next time (the
-    /// reused one, or the new LU; none below 2,000 unknowns, where a new LU is as cheap).
+    /// reuse (optional): an earlier fit's factorisation (factorizationOut). This fit is then solved
+    /// in that fit's normalisation and in its points' order ("slots"): a point equal to one of
+    /// them (with the same smoothing) takes its slot, the other points take the free slots in
+    /// order or are added after them, and slots left free are dropped (identity rows, zero
+    /// coefficients). The system then differs from the factorised one only in the rows and
+    /// columns of the points that moved, were added or dropped (or changed smoothing); on systems
+    /// of 2,000 unknowns and more, while their rank (8 per point) is below a tenth of the system,
+    /// it is solved by the Woodbury identity on the reused LU (O(N^2 k) instead of O(N^3)),
+    /// accepted when the relative residual is below 1e-10 (six refinement steps at most),
+    /// otherwise by a new LU as without it. The fitted function is the same either way up to
+    /// rounding: the kernel is homogeneous, so the normalisation does not change it.
+    /// factorizationOut (optional): the factorisation to reuse next time (the reused one, or the
+    /// new LU; none below 2,000 unknowns, where a new LU is as cheap).
     static Hrbf fit(const std::vector<Vec3>& centres, const std::vector<Vec3>& normals,
                     double duplicateToleranceMm = 1e-6, double smoothing = 0.0,
                     double maxSmoothingMm3 = std::numeric_limits<double>::infinity(),

@@ -195,8 +195,9 @@ class SkinPrimitive : public FieldPrimitive {
 /// @brief Fitted region HRBFs kept between frames. A region whose fit points and normals, in its
 /// own bone's frame, are the same as when it was last fitted (after rounding to 1e-5 mm and 1e-7)
 /// reuses that fit: it moved rigidly, and the kernel is invariant under rigid motion; that result
-/// is the same as a fresh fit bit for bit. A region some of whose points moved otherwise is
-/// solved with its last factorisation updated for them (Hrbf::fit's `reuse`), the same as a
+/// is the same as a fresh fit bit for bit. A region some of whose points moved otherwise, or were
+/// kept or dropped (exposure), is solved with its last factorisation updated for them
+/// (Hrbf::fit's `reuse`; regions of 2,000 unknowns and more), the same as a
 /// fresh fit up to rounding (1e-10 of the system's residual), so frames do not depend on which
 /// frames came before but for that rounding.
 class SkinFitCache {
