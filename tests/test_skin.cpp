@@ -122,9 +122,11 @@ long long expectOneClosedSkin(const openvdb::FloatGrid& skin, const std::string&
 // outside: the skin's copy of the internal structure, with wider primitive boxes, had that muscle
 // elsewhere. DefaultAnatomy.OrganSurfacesDoNotDependOnTheSamplingMargin guards against it.)
 // Returns the skin mesh's Euler characteristic.
-long long expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what) {
+long long expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what,
+                         double skinSmoothingMm = 0.0) {
     FrameOptions options;
     options.voxelSizeMm = 1.0;
+    options.skinSmoothingMm = skinSmoothingMm;
     const FrameResult frame = sampleFrame(rig, pose, options);
     size_t inside = 0;
     const size_t outside = organVoxelsOutsideSkin(frame, &inside);
@@ -461,6 +463,43 @@ TEST(Skin, EnclosesEveryOrganMyoHand) {
     expectEnclosed(rig, animationPose(rig, "fist", -1), "MyoHand fist");
     EXPECT_EQ(expectEnclosed(rig, animationPose(rig, "index-wave", 3), "MyoHand wave 3"), 2);
     EXPECT_EQ(expectEnclosed(rig, animationPose(rig, "spread", -1), "MyoHand spread"), 2);
+}
+
+// The smoothed skin (FrameOptions::skinSmoothingMm, docs/skin.md "Smoothing") still encloses
+// every organ, is one closed surface, a sphere at rest, and is smoother: less area for about the
+// same volume (ripples and steps add area).
+void expectSmoothedSkin(const Rig& rig, const std::string& what) {
+    const double sigmaMm = 2.0;
+    EXPECT_EQ(expectEnclosed(rig, restPose(rig), what + " rest, smoothed", sigmaMm), 2);
+    expectEnclosed(rig, animationPose(rig, "fist", -1), what + " fist, smoothed", sigmaMm);
+    FrameOptions options;
+    options.voxelSizeMm = 1.0;
+    const FrameResult plain = sampleFrame(rig, restPose(rig), options);
+    options.skinSmoothingMm = sigmaMm;
+    const FrameResult smoothed = sampleFrame(rig, restPose(rig), options);
+    EXPECT_EQ(plain.skinSmoothing.boxHalfWidthVoxels, 0);
+    EXPECT_EQ(smoothed.skinSmoothing.boxHalfWidthVoxels, 1); // sigma 1.63 mm at 1 mm voxels
+    EXPECT_GT(smoothed.skinSmoothing.coverVoxels, 0u);       // it lowered bumps over some organ
+    openvdb::tools::LevelSetMeasure<openvdb::FloatGrid> before(*gridNamed(plain, "skin"));
+    openvdb::tools::LevelSetMeasure<openvdb::FloatGrid> after(*gridNamed(smoothed, "skin"));
+    const double areaRatio = after.area() / before.area();
+    const double volumeRatio = after.volume() / before.volume();
+    EXPECT_LT(areaRatio, 0.985) << what;
+    EXPECT_NEAR(volumeRatio, 1.0, 0.03) << what;
+    std::printf("%s: smoothed skin's area x %.4f, volume x %.4f, %zu voxels lowered to cover "
+                "the organs\n",
+                what.c_str(), areaRatio, volumeRatio, smoothed.skinSmoothing.coverVoxels);
+}
+
+TEST(Skin, SmoothedSkinStillEnclosesEveryOrgan) {
+    if (test::sanitizedRun()) GTEST_SKIP() << "Release suite only (four 1 mm frames)";
+    expectSmoothedSkin(builtinRig(), "built-in");
+}
+
+TEST(Skin, SmoothedSkinStillEnclosesEveryOrganMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    expectSmoothedSkin(myohandSkinRig(dir), "MyoHand");
 }
 
 // The skin passes (nearly) through its moved control points, and those are the requested

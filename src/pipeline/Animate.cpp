@@ -198,6 +198,7 @@ AnimateReport animate(const Rig& rig, const Animation& animation, const Animatio
     const fs::path dir(outDir);
     FrameOptions frameOptions;
     frameOptions.voxelSizeMm = options.voxelSizeMm;
+    frameOptions.skinSmoothingMm = options.skinSmoothingMm;
     const bool needMeshes = options.meshes || !options.renderViews.empty();
     AnimateReport report;
     ProgressBar bar(plan.frames.count(), options.progress);

@@ -31,10 +31,11 @@ FrameSpan parseFrameSpan(const std::string& text, int frameCount);
 
 struct AnimateOptions {
     double voxelSizeMm = 0.5;
-    FrameSpan frames{1, 0}; ///< empty span (the default): every frame of the animation
-    bool strict = false;    ///< reject angles outside the joint ranges instead of clamping
-    bool halfFloat = false; ///< store the .vdb grids as 16-bit floats
-    bool density = false;   ///< add fog grids "<organ>_density" and "density" (union)
+    double skinSmoothingMm = 0.0; ///< FrameOptions::skinSmoothingMm
+    FrameSpan frames{1, 0};       ///< empty span (the default): every frame of the animation
+    bool strict = false;          ///< reject angles outside the joint ranges instead of clamping
+    bool halfFloat = false;       ///< store the .vdb grids as 16-bit floats
+    bool density = false;         ///< add fog grids "<organ>_density" and "density" (union)
     /// write DIR/meshes/ORGAN_NNNN.ply (marching tetrahedra, coloured PLY) per organ and frame
     bool meshes = false;
     std::vector<std::string> renderViews; ///< camera presets (render/Camera.h) to render per frame

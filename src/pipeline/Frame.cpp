@@ -51,6 +51,9 @@ FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& op
     if (options.voxelSizeMm > 20)
         throw Error("--voxel " + std::to_string(options.voxelSizeMm) +
                     " mm is coarser than a finger: use at most 20 mm");
+    if (!(options.skinSmoothingMm >= 0) || !(options.skinSmoothingMm <= 20))
+        throw Error("--skin-smoothing must be a number of mm in [0, 20], got " +
+                    std::to_string(options.skinSmoothingMm));
     const double need = estimateFrameBytes(rig, options), have = availableMemoryBytes();
     if (need > 0.8 * have) {
         std::ostringstream msg;
@@ -105,6 +108,17 @@ FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& op
             }
             frame.grids.push_back(sampleNarrowBand(field, field.surfacePoints(), name, organOptions,
                                                    &sampling.stats));
+            if (name == "skin" && options.skinSmoothingMm > 0) {
+                // The other organs' grids come first (organFields' order): the smoothed skin
+                // still covers them by the skin's minimum thickness.
+                std::vector<openvdb::FloatGrid::ConstPtr> organGrids;
+                for (size_t g = 0; g + 1 < frame.grids.size(); ++g)
+                    organGrids.push_back(
+                        openvdb::gridConstPtrCast<openvdb::FloatGrid>(frame.grids[g]));
+                frame.skinSmoothing = smoothLevelSetSurface(
+                    *openvdb::gridPtrCast<openvdb::FloatGrid>(frame.grids.back()),
+                    options.skinSmoothingMm, organGrids, rig.skin.minThicknessMm);
+            }
             if (cache) {
                 cache->organs[name] = FrameCache::Organ{field, sampling.stats.evaluated};
                 sampling.stats.evaluated.reset(); // the cache holds it; the result need not

@@ -8,6 +8,7 @@
 #include "skeleton/Pose.h"
 #include "skin/SkinField.h"
 #include "volume/NarrowBandSampler.h"
+#include "volume/SmoothLevelSet.h"
 
 #include <openvdb/openvdb.h>
 
@@ -20,6 +21,11 @@ namespace handvdb {
 struct FrameOptions {
     double voxelSizeMm = 0.5;
     double halfWidthVoxels = 3.0;
+    /// Smooths the skin's level set at this length (mm, about a Gaussian's standard deviation;
+    /// 0, the default: not smoothed) with smoothLevelSetSurface, keeping every other organ 1 mm
+    /// inside it: ripples and steps of the fitted skin narrower than that flatten, and the skin
+    /// is then thinner than its requested thickness over bumps (docs/skin.md, "Smoothing").
+    double skinSmoothingMm = 0.0;
 };
 
 struct OrganSampling {
@@ -33,7 +39,8 @@ struct FrameResult {
     openvdb::GridPtrVec grids; ///< one FloatGrid level set per organ
     std::vector<OrganSampling> organs;
     SkinFrameStats skin; ///< the skin's control points and fits (when the rig has a skin)
-    nlohmann::json pose; ///< the pose as given
+    LevelSetSmoothingStats skinSmoothing; ///< FrameOptions::skinSmoothingMm's smoothing
+    nlohmann::json pose;                  ///< the pose as given
     double voxelSizeMm = 0;
 };
 

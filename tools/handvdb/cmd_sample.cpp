@@ -10,7 +10,7 @@ namespace handvdb::cli {
 void addSampleCommand(CLI::App& app) {
     struct Args {
         std::string rig, pose, out;
-        double voxel = 0.5;
+        double voxel = 0.5, skinSmoothing = 0.0;
         bool half = false;
     };
     auto args = std::make_shared<Args>();
@@ -21,6 +21,11 @@ void addSampleCommand(CLI::App& app) {
                     "pose file (JSON joint angles, degrees); rest pose if absent");
     cmd->add_option("--voxel", args->voxel, "voxel size in mm")->required();
     cmd->add_option("--out", args->out, "output .vdb file")->required();
+    cmd->add_option(
+           "--skin-smoothing", args->skinSmoothing,
+           "smooth the skin at this length in mm (about a Gaussian's sigma; 0: off): flattens its "
+           "ripples, keeps every organ inside it (docs/skin.md, Smoothing)")
+        ->capture_default_str();
     cmd->add_flag("--half", args->half, "store values as half floats");
     cmd->callback([args] {
         const auto t0 = std::chrono::steady_clock::now();
@@ -28,6 +33,7 @@ void addSampleCommand(CLI::App& app) {
         const Pose pose = args->pose.empty() ? restPose(rig) : readPoseFile(rig, args->pose);
         FrameOptions opt;
         opt.voxelSizeMm = args->voxel;
+        opt.skinSmoothingMm = args->skinSmoothing;
         const FrameResult frame = sampleFrame(rig, pose, opt);
         writeFrameVdb(frame, args->out, args->half);
         const double seconds =
