@@ -1,8 +1,8 @@
 // smoothLevelSetSurface: a bumpy sphere loses its bumps, keeps its radius within the expected
 // shrinkage, gives the same surface at two voxel sizes, and keeps a covered level set inside.
 
-#include "volume/SmoothLevelSet.h"
 #include "volume/NarrowBandSampler.h"
+#include "volume/SmoothLevelSet.h"
 
 #include <gtest/gtest.h>
 #include <openvdb/tools/Composite.h>
@@ -21,7 +21,7 @@ constexpr float kRadiusMm = 10.0f, kBumpRadiusMm = 0.8f;
 
 openvdb::FloatGrid::Ptr sphere(float radiusMm, const openvdb::Vec3f& centreMm, float voxelMm) {
     return openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(radiusMm, centreMm, voxelMm,
-                                                                   3.0f);
+                                                                    3.0f);
 }
 
 // Unit directions of the bumps: six on the axes.
@@ -71,6 +71,10 @@ TEST(SmoothLevelSet, FlattensBumpsAndKeepsTheSphere) {
         EXPECT_EQ(levelSetProblems(*grid, 8), "");
         EXPECT_EQ(grid->getGridClass(), openvdb::GRID_LEVEL_SET);
         EXPECT_FLOAT_EQ(grid->background(), 3.0f * voxelMm);
+        size_t outsideTheBand = 0; // trimmed to the half width, as sampled
+        for (auto it = grid->cbeginValueOn(); it; ++it)
+            outsideTheBand += !(std::abs(*it) < grid->background());
+        EXPECT_EQ(outsideTheBand, 0u);
         // The sphere shrinks by about sigma^2 / R (0.225 mm), the bumps lose most of their height.
         const double away = surfaceRadius(*grid, between);
         EXPECT_GT(away, kRadiusMm - 0.45);
@@ -84,8 +88,7 @@ TEST(SmoothLevelSet, FlattensBumpsAndKeepsTheSphere) {
         }
         std::printf("voxel %.2f mm: box half width %d (sigma %.2f mm), radius %.3f mm away from "
                     "the bumps, bumps %.3f mm high at most (%.1f before)\n",
-                    voxelMm, stats.boxHalfWidthVoxels, stats.sigmaMm, away, highest,
-                    kBumpRadiusMm);
+                    voxelMm, stats.boxHalfWidthVoxels, stats.sigmaMm, away, highest, kBumpRadiusMm);
     }
     // The same length in mm at both voxel sizes: the same surface within a voxel of the coarser.
     auto coarse = bumpySphere(0.5f), fine = bumpySphere(0.25f);

@@ -1,5 +1,7 @@
 #include "volume/SmoothLevelSet.h"
 
+#include "volume/NarrowBandSampler.h"
+
 #include <openvdb/tools/LevelSetFilter.h>
 #include <openvdb/tools/LevelSetTracker.h>
 
@@ -8,16 +10,16 @@
 
 namespace handvdb {
 
-LevelSetSmoothingStats smoothLevelSetSurface(
-    openvdb::FloatGrid& grid, double sigmaMm,
-    const std::vector<openvdb::FloatGrid::ConstPtr>& covered, double coverMm) {
+LevelSetSmoothingStats
+smoothLevelSetSurface(openvdb::FloatGrid& grid, double sigmaMm,
+                      const std::vector<openvdb::FloatGrid::ConstPtr>& covered, double coverMm) {
     LevelSetSmoothingStats stats;
     if (!(sigmaMm > 0) || grid.activeVoxelCount() == 0) return stats;
     const double voxelMm = grid.voxelSize()[0];
     const double sigmaVoxels = sigmaMm / voxelMm;
     // w (w + 1) = 3 sigma^2 / 4, to the nearest whole half width.
-    const int width = std::max(
-        1, int(std::lround(std::sqrt(0.75 * sigmaVoxels * sigmaVoxels + 0.25) - 0.5)));
+    const int width =
+        std::max(1, int(std::lround(std::sqrt(0.75 * sigmaVoxels * sigmaVoxels + 0.25) - 0.5)));
     stats.boxHalfWidthVoxels = width;
     stats.sigmaMm = std::sqrt(4.0 * width * (width + 1) / 3.0) * voxelMm;
     {
@@ -44,6 +46,9 @@ LevelSetSmoothingStats smoothLevelSetSurface(
         openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(grid);
         tracker.track();
     }
+    // The tracker leaves a band about a quarter wider than the grid's half width (its
+    // background): trimmed back to it, as sampled.
+    trimLevelSetBand(grid, int(std::ceil(grid.background() / voxelMm - 1e-6)));
     return stats;
 }
 

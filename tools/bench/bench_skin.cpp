@@ -9,6 +9,7 @@
 #include "pipeline/OrganFields.h"
 #include "pipeline/Prepare.h"
 #include "volume/NarrowBandSampler.h"
+#include "volume/SmoothLevelSet.h"
 
 #include <tbb/global_control.h>
 
@@ -31,14 +32,22 @@ nlohmann::json skinUpdate(const Rig& rig, const Pose& pose, double voxelMm, Skin
     nb.voxelSizeMm = voxelMm;
     NarrowBandStats sampled;
     const auto t1 = std::chrono::steady_clock::now();
+    openvdb::FloatGrid::Ptr skin;
     for (const auto& [name, field] : organs)
-        if (name == "skin") sampleNarrowBand(field, field.surfacePoints(), name, nb, &sampled);
+        if (name == "skin")
+            skin = sampleNarrowBand(field, field.surfacePoints(), name, nb, &sampled);
     const double sampleSeconds = secondsSince(t1);
+    // The optional smoothing (--skin-smoothing 2), not part of the update: without the other
+    // organs' grids to cover, so its Gaussian and renormalisation alone.
+    const auto t2 = std::chrono::steady_clock::now();
+    if (skin) smoothLevelSetSurface(*skin, 2.0);
+    const double smoothSeconds = secondsSince(t2);
     const size_t solved = stats.refittedRegions.size();
     return {{"organ_functions_s", buildSeconds},
             {"place_points_s", stats.placeSeconds},
             {"fit_regions_s", stats.fitSeconds},
             {"sample_skin_s", sampleSeconds},
+            {"smooth_skin_2mm_s", smoothSeconds},
             {"total_s", buildSeconds + sampleSeconds},
             {"regions", stats.regions},
             {"regions_solved", solved},
