@@ -29,14 +29,16 @@ smoothLevelSetSurface(openvdb::FloatGrid& grid, double sigmaMm,
     // The covered surfaces moved out by coverMm: where one lies outside the smoothed surface
     // (smoothing lowered a bump over it), the union lifts the surface back over it.
     const float cover = float(std::clamp(coverMm, 0.0, 2.0 * voxelMm));
+    const float background = grid.background();
     auto acc = grid.getAccessor();
     for (const openvdb::FloatGrid::ConstPtr& organ : covered) {
         if (!organ) continue;
         for (auto it = organ->cbeginValueOn(); it; ++it) {
             if (!it.isVoxelValue()) continue;
-            const float lifted = *it - cover;
             const openvdb::Coord c = it.getCoord();
-            if (lifted < acc.getValue(c)) {
+            const float current = acc.getValue(c);
+            const float lifted = std::max(*it - cover, -background);
+            if (lifted < current) { // deep inside (-background) already covers it
                 acc.setValue(c, lifted);
                 ++stats.coverVoxels;
             }
@@ -46,8 +48,8 @@ smoothLevelSetSurface(openvdb::FloatGrid& grid, double sigmaMm,
         openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(grid);
         tracker.track();
     }
-    // The tracker leaves a band about a quarter wider than the grid's half width (its
-    // background): trimmed back to it, as sampled.
+    // The trackers' band may reach past the grid's half width (its background): trimmed back
+    // to it, as sampled.
     trimLevelSetBand(grid, int(std::ceil(grid.background() / voxelMm - 1e-6)));
     return stats;
 }
