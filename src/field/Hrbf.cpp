@@ -342,8 +342,6 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
                 return out;
             };
             const double rhsNorm = std::max(1.0, sys.rhs.norm());
-            // Only the normals changed: the same matrix, the reference's solve alone.
-            std::function<Eigen::VectorXd(const Eigen::VectorXd&)> solveUpdate = solveReference;
             std::optional<LowRankUpdateSolver> update;
             if (!moved.empty()) {
                 // The changed blocks' rows: the new system's minus the (extended) reference's.
@@ -364,8 +362,12 @@ Hrbf Hrbf::fit(const std::vector<Vec3>& inCentres, const std::vector<Vec3>& inNo
                     changed.middleRows(row, 4) += sys.A.middleRows(col, 4);
                 }
                 update.emplace(solveReference, std::move(changed), moved);
-                solveUpdate = [&update](const Eigen::VectorXd& b) { return update->solve(b); };
             }
+            // Only the normals changed (no update): the same matrix, the reference's solve alone.
+            auto solveUpdate = [&](const Eigen::VectorXd& b) -> Eigen::VectorXd {
+                if (update) return update->solve(b);
+                return solveReference(b);
+            };
             x = solveUpdate(sys.rhs);
             Eigen::VectorXd residual = sys.rhs - sys.A * x;
             for (int it = 0;

@@ -116,8 +116,16 @@ std::string sequenceFileName(const std::string& stem, int frame, const std::stri
     return stem + "_" + number + "." + extension;
 }
 
+FrameOptions animationFrameOptions(const AnimateOptions& options) {
+    FrameOptions frame;
+    frame.voxelSizeMm = options.voxelSizeMm;
+    frame.skinSmoothingMm = options.skinSmoothingMm;
+    return frame;
+}
+
 AnimationPlan planAnimation(const Rig& rig, const Animation& animation,
                             const AnimateOptions& options) {
+    checkFrameOptions(animationFrameOptions(options));
     for (const std::string& view : options.renderViews)
         cameraPresetDirection(view);
     AnimationPlan plan;
@@ -196,9 +204,7 @@ AnimateReport animate(const Rig& rig, const Animation& animation, const Animatio
                       const std::string& outDir, const AnimateOptions& options) {
     namespace fs = std::filesystem;
     const fs::path dir(outDir);
-    FrameOptions frameOptions;
-    frameOptions.voxelSizeMm = options.voxelSizeMm;
-    frameOptions.skinSmoothingMm = options.skinSmoothingMm;
+    const FrameOptions frameOptions = animationFrameOptions(options);
     const bool needMeshes = options.meshes || !options.renderViews.empty();
     AnimateReport report;
     ProgressBar bar(plan.frames.count(), options.progress);

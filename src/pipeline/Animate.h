@@ -11,6 +11,7 @@
 #include "animation/JointLimits.h"
 #include "core/Types.h"
 #include "io/VdbFile.h"
+#include "pipeline/Frame.h"
 
 #include <openvdb/openvdb.h>
 
@@ -44,6 +45,9 @@ struct AnimateOptions {
     bool progress = false;       ///< progress bar on stderr (only drawn on a terminal)
     std::string prefix = "hand"; ///< .vdb file stem: PREFIX_0001.vdb
 };
+
+/// @brief The options each frame of the animation is sampled with.
+FrameOptions animationFrameOptions(const AnimateOptions& options);
 
 /// What will be done, found before any file is written.
 struct AnimationPlan {

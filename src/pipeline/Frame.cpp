@@ -43,8 +43,7 @@ double frameMarginMm(const FrameOptions& options) {
     return std::max(4.0, (options.halfWidthVoxels + 1) * options.voxelSizeMm);
 }
 
-FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& options,
-                        FrameCache* cache) {
+void checkFrameOptions(const FrameOptions& options) {
     if (!(options.voxelSizeMm > 0) || !std::isfinite(options.voxelSizeMm))
         throw Error("--voxel must be a positive number of mm, got " +
                     std::to_string(options.voxelSizeMm));
@@ -54,6 +53,11 @@ FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& op
     if (!(options.skinSmoothingMm >= 0) || !(options.skinSmoothingMm <= 20))
         throw Error("--skin-smoothing must be a number of mm in [0, 20], got " +
                     std::to_string(options.skinSmoothingMm));
+}
+
+FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& options,
+                        FrameCache* cache) {
+    checkFrameOptions(options);
     const double need = estimateFrameBytes(rig, options), have = availableMemoryBytes();
     if (need > 0.8 * have) {
         std::ostringstream msg;

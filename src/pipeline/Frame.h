@@ -72,6 +72,11 @@ struct FrameCache {
     std::map<std::string, Organ> organs;
 };
 
+/// @brief Throws handvdb::Error (one line naming the option) for a voxel size that is not a
+/// positive number of mm up to 20, or a skin smoothing outside [0, 20] mm. sampleFrame calls it;
+/// callers that plan several frames call it before any work.
+void checkFrameOptions(const FrameOptions& options);
+
 /// @brief Samples every organ of the rig in the pose. Refuses (handvdb::Error, before allocating)
 /// voxel sizes whose estimate exceeds the machine's available memory. cache (optional, kept
 /// across the frames of a sequence, see FrameCache) makes the next frames cheaper; the result is

@@ -16,4 +16,11 @@ std::vector<std::string> splitList(const std::string& s) {
     return out;
 }
 
+void addSkinSmoothingOption(CLI::App& cmd, double& skinSmoothingMm) {
+    cmd.add_option("--skin-smoothing", skinSmoothingMm,
+                   "smooth the skin at this length in mm (about a Gaussian's sigma; 0: off): "
+                   "flattens its ripples, keeps every organ inside it (docs/skin.md, Smoothing)")
+        ->capture_default_str();
+}
+
 } // namespace handvdb::cli

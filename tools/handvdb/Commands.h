@@ -14,6 +14,9 @@ namespace handvdb::cli {
 /// Splits "a, b,c" into {"a", "b", "c"} (blanks trimmed, empty items dropped).
 std::vector<std::string> splitList(const std::string& commaSeparated);
 
+/// Adds --skin-smoothing MM (FrameOptions::skinSmoothingMm; sampleFrame checks its range).
+void addSkinSmoothingOption(CLI::App& cmd, double& skinSmoothingMm);
+
 void addPrepareCommand(CLI::App& app);
 void addSampleCommand(CLI::App& app);
 void addInfoCommand(CLI::App& app);

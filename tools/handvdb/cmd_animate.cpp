@@ -31,8 +31,6 @@ void runAnimate(const AnimateArgs& a) {
         throw Error("animate: --width and --height must be in 1..16384");
     if (!(a.skinOpacity >= 0 && a.skinOpacity <= 1))
         throw Error("animate: --skin-opacity must be in [0, 1]");
-    if (!(a.skinSmoothing >= 0 && a.skinSmoothing <= 20))
-        throw Error("animate: --skin-smoothing must be a number of mm in [0, 20]");
     const Rig rig = readRigFile(a.rig);
     const Animation animation = readAnimationFile(rig, a.animation);
     AnimateOptions options;
@@ -97,11 +95,7 @@ void addAnimateCommand(CLI::App& app) {
     cmd->add_option("--height", args->height, "render height (pixels)")->capture_default_str();
     cmd->add_option("--skin-opacity", args->skinOpacity, "skin opacity in renders, [0,1]")
         ->capture_default_str();
-    cmd->add_option(
-           "--skin-smoothing", args->skinSmoothing,
-           "smooth the skin at this length in mm (about a Gaussian's sigma; 0: off): flattens its "
-           "ripples, keeps every organ inside it (docs/skin.md, Smoothing)")
-        ->capture_default_str();
+    addSkinSmoothingOption(*cmd, args->skinSmoothing);
     cmd->add_flag("--half", args->half, "store grid values as half floats");
     cmd->add_flag("--density", args->density,
                   "add fog grids ORGAN_density and density (union) for volume shaders");

@@ -21,11 +21,7 @@ void addSampleCommand(CLI::App& app) {
                     "pose file (JSON joint angles, degrees); rest pose if absent");
     cmd->add_option("--voxel", args->voxel, "voxel size in mm")->required();
     cmd->add_option("--out", args->out, "output .vdb file")->required();
-    cmd->add_option(
-           "--skin-smoothing", args->skinSmoothing,
-           "smooth the skin at this length in mm (about a Gaussian's sigma; 0: off): flattens its "
-           "ripples, keeps every organ inside it (docs/skin.md, Smoothing)")
-        ->capture_default_str();
+    addSkinSmoothingOption(*cmd, args->skinSmoothing);
     cmd->add_flag("--half", args->half, "store values as half floats");
     cmd->callback([args] {
         const auto t0 = std::chrono::steady_clock::now();
