@@ -547,6 +547,9 @@ TEST(ResourceGuards, AbsurdVoxelSizesAreRefusedBeforeAnyWork) {
     expectCliError(sample + "50", dir, {"coarser than a finger"});
     expectCliError(sample + "2 --skin-smoothing -1", dir, {"--skin-smoothing must be"});
     expectCliError(sample + "2 --skin-smoothing nan", dir, {"--skin-smoothing must be"});
+    // This rig has bones only: a smoothing would be silently ignored.
+    expectCliError(sample + "2 --skin-smoothing 2", dir,
+                   {"--skin-smoothing needs a rig with a skin"});
     // 1e-4 mm voxels would need terabytes: refused with the estimate, before allocating.
     expectCliError(sample + "0.0001", dir, {"voxel size 0.0001 mm needs about", "GB", "available"});
     test::writeText(dir + "/a.json",
@@ -557,6 +560,9 @@ TEST(ResourceGuards, AbsurdVoxelSizesAreRefusedBeforeAnyWork) {
     expectCliError("animate --rig " + rig + " --animation " + dir + "/a.json --out-dir " + dir +
                        "/seq --voxel 2 --skin-smoothing 30",
                    dir, {"--skin-smoothing must be"});
+    expectCliError("animate --rig " + rig + " --animation " + dir + "/a.json --out-dir " + dir +
+                       "/seq --voxel 2 --skin-smoothing 1",
+                   dir, {"--skin-smoothing needs a rig with a skin"});
     expectCliError("validate --rig " + rig + " --voxel 0.0001 --out-dir " + dir + "/val", dir,
                    {"needs about", "GB"});
     expectCliError("converge --rig " + rig + " --voxels 2,0 --out-dir " + dir + "/conv", dir,

@@ -3,6 +3,7 @@
 #include "TestUtil.h"
 
 #include "animation/Animation.h"
+#include "animation/JointLimits.h"
 #include "compare/MeshDistance.h"
 #include "core/Error.h"
 #include "field/Hrbf.h"
@@ -463,6 +464,46 @@ TEST(Skin, EnclosesEveryOrganMyoHand) {
     expectEnclosed(rig, animationPose(rig, "fist", -1), "MyoHand fist");
     EXPECT_EQ(expectEnclosed(rig, animationPose(rig, "index-wave", 3), "MyoHand wave 3"), 2);
     EXPECT_EQ(expectEnclosed(rig, animationPose(rig, "spread", -1), "MyoHand spread"), 2);
+}
+
+// A pose drawn at random within the joint ranges (animation/JointLimits): each joint's flexion
+// anywhere in its range, its abduction in the middle half of its range, no twist. The angles come
+// from std::mt19937's raw output (the same on every platform, unlike the distributions).
+Pose randomPoseWithinRanges(const Rig& rig, unsigned seed) {
+    std::mt19937 rng(seed);
+    auto within = [&](double lo, double hi) {
+        return lo + (hi - lo) * (double(rng()) / 4294967296.0);
+    };
+    const std::vector<JointRange> ranges = jointRanges(rig);
+    Pose pose = restPose(rig);
+    for (size_t b = 0; b < rig.bones.size(); ++b) {
+        if (rig.bones[b].parent < 0) continue; // the root does not move
+        const JointRange& r = ranges[b];
+        pose.angles[b].flexDeg = within(r.flex.minDeg, r.flex.maxDeg);
+        pose.angles[b].abdDeg = within(0.5 * r.abd.minDeg, 0.5 * r.abd.maxDeg);
+    }
+    return pose;
+}
+
+// Beyond the poses above: poses drawn at random within the joint ranges (fixed seeds). Every
+// organ voxel is inside the skin and the skin is one closed surface (its handles are not counted:
+// random poses press digits together). Before this test, a throwaway program ran 40 built-in and 20
+// MyoHand poses at 1 mm this way (2026-12-23): none had an organ voxel outside or a second piece.
+TEST(Skin, EnclosesEveryOrganInRandomPosesBuiltinHand) {
+    if (test::sanitizedRun()) GTEST_SKIP() << "Release suite only (four 1 mm frames)";
+    const Rig& rig = builtinRig();
+    for (unsigned seed = 1; seed <= 4; ++seed)
+        expectEnclosed(rig, randomPoseWithinRanges(rig, seed),
+                       "random pose " + std::to_string(seed));
+}
+
+TEST(Skin, EnclosesEveryOrganInRandomPosesMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    const Rig& rig = myohandSkinRig(dir);
+    for (unsigned seed = 1; seed <= 3; ++seed)
+        expectEnclosed(rig, randomPoseWithinRanges(rig, seed),
+                       "MyoHand random pose " + std::to_string(seed));
 }
 
 // The smoothed skin (FrameOptions::skinSmoothingMm, docs/skin.md "Smoothing") still encloses

@@ -125,7 +125,7 @@ FrameOptions animationFrameOptions(const AnimateOptions& options) {
 
 AnimationPlan planAnimation(const Rig& rig, const Animation& animation,
                             const AnimateOptions& options) {
-    checkFrameOptions(animationFrameOptions(options));
+    checkFrameOptions(rig, animationFrameOptions(options));
     for (const std::string& view : options.renderViews)
         cameraPresetDirection(view);
     AnimationPlan plan;

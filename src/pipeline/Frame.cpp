@@ -43,7 +43,7 @@ double frameMarginMm(const FrameOptions& options) {
     return std::max(4.0, (options.halfWidthVoxels + 1) * options.voxelSizeMm);
 }
 
-void checkFrameOptions(const FrameOptions& options) {
+void checkFrameOptions(const Rig& rig, const FrameOptions& options) {
     if (!(options.voxelSizeMm > 0) || !std::isfinite(options.voxelSizeMm))
         throw Error("--voxel must be a positive number of mm, got " +
                     std::to_string(options.voxelSizeMm));
@@ -53,11 +53,15 @@ void checkFrameOptions(const FrameOptions& options) {
     if (!(options.skinSmoothingMm >= 0) || !(options.skinSmoothingMm <= 20))
         throw Error("--skin-smoothing must be a number of mm in [0, 20], got " +
                     std::to_string(options.skinSmoothingMm));
+    // Silently ignoring it would leave the user wondering why nothing changed.
+    if (options.skinSmoothingMm > 0 && rig.skin.empty())
+        throw Error("--skin-smoothing needs a rig with a skin: this one has none (prepare it "
+                    "with --skin builtin)");
 }
 
 FrameResult sampleFrame(const Rig& rig, const Pose& pose, const FrameOptions& options,
                         FrameCache* cache) {
-    checkFrameOptions(options);
+    checkFrameOptions(rig, options);
     const double need = estimateFrameBytes(rig, options), have = availableMemoryBytes();
     if (need > 0.8 * have) {
         std::ostringstream msg;

@@ -73,9 +73,10 @@ struct FrameCache {
 };
 
 /// @brief Throws handvdb::Error (one line naming the option) for a voxel size that is not a
-/// positive number of mm up to 20, or a skin smoothing outside [0, 20] mm. sampleFrame calls it;
-/// callers that plan several frames call it before any work.
-void checkFrameOptions(const FrameOptions& options);
+/// positive number of mm up to 20, a skin smoothing outside [0, 20] mm, or a skin smoothing for a
+/// rig without a skin. sampleFrame calls it; callers that plan several frames call it before any
+/// work.
+void checkFrameOptions(const Rig& rig, const FrameOptions& options);
 
 /// @brief Samples every organ of the rig in the pose. Refuses (handvdb::Error, before allocating)
 /// voxel sizes whose estimate exceeds the machine's available memory. cache (optional, kept

@@ -19,7 +19,8 @@ std::vector<std::string> splitList(const std::string& s) {
 void addSkinSmoothingOption(CLI::App& cmd, double& skinSmoothingMm) {
     cmd.add_option("--skin-smoothing", skinSmoothingMm,
                    "smooth the skin at this length in mm (about a Gaussian's sigma; 0: off): "
-                   "flattens its ripples, keeps every organ inside it (docs/skin.md, Smoothing)")
+                   "flattens its ripples, keeps every organ inside it; needs a rig with a skin "
+                   "(docs/skin.md, Smoothing)")
         ->capture_default_str();
 }
 
