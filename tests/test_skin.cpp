@@ -847,6 +847,96 @@ HeightProfile heightProfile(const OrganField& skin, const std::vector<Vec3>& sta
     return out;
 }
 
+// The skin function's unit normal at p (central differences, 0.01 mm).
+Vec3 skinNormal(const OrganField& skin, const Vec3& p) {
+    const double h = 0.01;
+    Vec3 g;
+    for (int a = 0; a < 3; ++a) {
+        const Vec3 e = h * Vec3::Unit(a);
+        g[a] = (skin.value(p + e) - skin.value(p - e)) / (2 * h);
+    }
+    return g.normalized();
+}
+
+// p moved onto the skin function's zero set (four Newton steps along the gradient).
+Vec3 ontoSkin(const OrganField& skin, Vec3 p) {
+    for (int step = 0; step < 4; ++step) {
+        const double v = skin.value(p);
+        if (std::abs(v) < 1e-5) break;
+        const double h = 0.01;
+        Vec3 g;
+        for (int a = 0; a < 3; ++a) {
+            const Vec3 e = h * Vec3::Unit(a);
+            g[a] = (skin.value(p + e) - skin.value(p - e)) / (2 * h);
+        }
+        if (g.squaredNorm() < 1e-12) break;
+        p -= v * g / g.squaredNorm();
+    }
+    return p;
+}
+
+// The largest angle (degrees) between the skin's normal at the surface point p and at the
+// surface points stepMm away in 8 tangent directions: a few degrees on smooth skin (a 2 mm
+// radius turns 14 degrees over 0.5 mm), far more across a crease or a ridge.
+double largestNormalTurnDeg(const OrganField& skin, const Vec3& p, double stepMm) {
+    const Vec3 n = skinNormal(skin, p);
+    const Vec3 t1 = n.unitOrthogonal(), t2 = n.cross(t1);
+    double largest = 0;
+    for (int k = 0; k < 8; ++k) {
+        const double a = k * M_PI / 4;
+        const Vec3 q = ontoSkin(skin, p + stepMm * (std::cos(a) * t1 + std::sin(a) * t2));
+        const double c = std::clamp(n.dot(skinNormal(skin, q)), -1.0, 1.0);
+        largest = std::max(largest, std::acos(c) * 180 / M_PI);
+    }
+    return largest;
+}
+
+// The thumb's metacarpal and thenar regions are clipped at the mid-surface to the other digits
+// (Contact between fingers) and meet it at an angle across the first web space and along the
+// thenar's ulnar side. With a plain maximum the clip cut ridges there. Over the skin's vertices
+// in a box around them (every other vertex of the rest pose's 1 mm mesh, each moved onto the
+// function), the normal turned by up to 120 degrees within 0.5 mm on the built-in hand (at the
+// thenar's ulnar edge) and 93 on MyoHand (the dorsal first web space). With the clip's smooth
+// maximum (skinContactBlendMm, 1 mm) it turns by at most 38 and 35 degrees.
+void expectNoRidgeWhereTheThumbIsClipped(const Rig& rig, const Aabb& box, const std::string& what) {
+    FrameOptions options;
+    options.voxelSizeMm = 1.0;
+    const FrameResult frame = sampleFrame(rig, restPose(rig), options);
+    const TriangleMesh mesh = marchingTetrahedra(*gridNamed(frame, "skin"));
+    std::vector<Vec3> starts;
+    for (size_t i = 0; i < mesh.vertices.size(); i += 2) // every other vertex: about 1 per mm^2
+        if (box.contains(mesh.vertices[i])) starts.push_back(mesh.vertices[i]);
+    ASSERT_GT(starts.size(), 5000u) << what;
+    const PosedSkin rest = restSkin(rig);
+    std::vector<double> turn(starts.size());
+    tbb::parallel_for(size_t(0), starts.size(), [&](size_t i) {
+        turn[i] = largestNormalTurnDeg(rest.skin, ontoSkin(rest.skin, starts[i]), 0.5);
+    });
+    const size_t at = size_t(std::max_element(turn.begin(), turn.end()) - turn.begin());
+    const double largest = turn[at];
+    EXPECT_LT(largest, 60.0) << what << " at " << starts[at].transpose();
+    std::cout << what << ": over " << starts.size()
+              << " skin points around the thumb's clip, the normal turns by at most " << largest
+              << " degrees within 0.5 mm (at " << starts[at].transpose() << ")\n";
+}
+
+TEST(Skin, NoRidgeWhereTheThumbIsClipped) {
+    if (test::sanitizedRun()) GTEST_SKIP() << "Release suite only (about 10^6 skin evaluations)";
+    Aabb box;
+    box.expand(Vec3(28, -320, -40));
+    box.expand(Vec3(70, -265, 60));
+    expectNoRidgeWhereTheThumbIsClipped(builtinRig(), box, "built-in");
+}
+
+TEST(Skin, NoRidgeWhereTheThumbIsClippedMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    Aabb box;
+    box.expand(Vec3(40, -300, -40));
+    box.expand(Vec3(75, -230, 80));
+    expectNoRidgeWhereTheThumbIsClipped(myohandSkinRig(dir), box, "MyoHand");
+}
+
 // Where a digit's points end over the palm its skin fades onto the palm's instead of ending in
 // a cliff: MyoHand's middle finger wraps its extensor tendon in a ridge about 3.5 mm high that
 // ends about 7 mm proximal of the knuckle. Along four lines over the ridge's crest (x = 21-24 mm,

@@ -144,11 +144,11 @@ SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
                                  std::vector<Vec3> ownPointsRegion,
                                  std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
                                  double weightRadiusMm, int group, std::vector<double> ownThroughMm,
-                                 double webLengthMm)
+                                 double webLengthMm, double contactBlendMm)
     : hrbf_(std::move(hrbf)), own_(std::move(ownPointsRegion)),
       ownNormals_(std::move(ownNormalsRegion)), ownThrough_(std::move(ownThroughMm)),
       regionFromWorld_(worldFromRegion.inverse()), radiusMm_(weightRadiusMm),
-      webLengthMm_(webLengthMm), group_(group) {
+      webLengthMm_(webLengthMm), contactBlendMm_(contactBlendMm), group_(group) {
     if (ownThrough_.empty())
         ownThrough_.assign(own_.size(), std::numeric_limits<double>::infinity());
     if (ownThrough_.size() != own_.size())
@@ -175,6 +175,7 @@ SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
 uint64_t SkinRegionField::fingerprint() const {
     Fingerprint f;
     f.add(hrbf_.get()).add(regionFromWorld_).add(radiusMm_).add(webLengthMm_).add(ownBox_);
+    f.add(contactBlendMm_);
     f.add(worldBounds_);
     f.add(uint64_t(group_)).add(uint64_t(own_.size()));
     for (size_t k = 0; k < own_.size(); ++k)
@@ -332,7 +333,9 @@ double SkinRegionField::value(const Vec3& pWorld, double contactMm) const {
     const double f = hrbf_->valueAndGradient(q, g);
     const double gn = g.norm();
     const double v = gn > 1e-3 ? f / gn : f;
-    return group_ > 0 ? std::max(v, contactMm - webOverlapMm(q)) : v;
+    if (group_ == 0) return v;
+    const double clip = contactMm - webOverlapMm(q);
+    return contactBlendMm_ > 0 ? -smoothMinimum(-v, -clip, contactBlendMm_) : std::max(v, clip);
 }
 
 SkinPrimitive::SkinPrimitive(std::vector<SkinRegionField> regions,
@@ -622,7 +625,8 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
             fits[r].hrbf, std::vector<Vec3>(fits[r].points.begin(), fits[r].points.begin() + own),
             std::vector<Vec3>(fits[r].normals.begin(), fits[r].normals.begin() + own),
             worldFromBone[size_t(region.bone)], skinWeightRadiusMm(region.kind),
-            skinBlendGroup(rig, region), std::move(through[r]), skinWebLengthMm(rig, region));
+            skinBlendGroup(rig, region), std::move(through[r]), skinWebLengthMm(rig, region),
+            skinContactBlendMm(region));
         if (cache && solved[r]) cache->store(r, fits[r]);
     }
     for (const PlacedSkinPoint& p : placed)

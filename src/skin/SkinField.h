@@ -54,10 +54,14 @@ class SkinRegionField {
     /// webLengthMm (skinWebLengthMm): on a finger's proximal phalanx, how far from the knuckle
     /// the palmar web reaches; there the region may pass the mid-surface to the next digit by
     /// up to 1.5 mm (webOverlapMm). 0: nowhere.
+    /// contactBlendMm: 0 clips a digit's value at the contact value by a plain maximum (the flat
+    /// contact face of two pressed phalanges); > 0 by a smooth one of that radius, which rounds
+    /// the ridge the clip cuts where the region's surface meets the mid-surface at an angle (the
+    /// thumb's metacarpal and thenar regions across the first web space, skinContactBlendMm).
     SkinRegionField(std::shared_ptr<const Hrbf> hrbf, std::vector<Vec3> ownPointsRegion,
                     std::vector<Vec3> ownNormalsRegion, const Rigid& worldFromRegion,
                     double weightRadiusMm, int group, std::vector<double> ownThroughMm = {},
-                    double webLengthMm = 0.0);
+                    double webLengthMm = 0.0, double contactBlendMm = 0.0);
     /// World bounds of the weight's support.
     const Aabb& bounds() const { return worldBounds_; }
     /// Weight at p (world mm); `inward` (1..3) scales how far the support reaches into the hand
@@ -106,7 +110,8 @@ class SkinRegionField {
     std::vector<double> ownPacked_;
     Rigid regionFromWorld_;
     double radiusMm_;
-    double webLengthMm_; // mm from the proximal joint; 0: no web
+    double webLengthMm_;    // mm from the proximal joint; 0: no web
+    double contactBlendMm_; // the contact clip's smooth-maximum radius; 0: a plain maximum
     Aabb worldBounds_;
     int group_;
 };

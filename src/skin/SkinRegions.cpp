@@ -229,6 +229,10 @@ double skinWebLengthMm(const Rig& rig, const SkinRegion& region) {
     return kWebFraction * rig.bones.at(size_t(region.bone)).lengthMm;
 }
 
+double skinContactBlendMm(const SkinRegion& region) {
+    return region.chain > 0 ? 0.0 : 1.0;
+}
+
 double skinWeightRadiusMm(SkinRegionKind kind) {
     return parametersOf(kind).weightMm;
 }

@@ -96,6 +96,16 @@ double skinBridgeRadiusMm(SkinRegionKind kind);
 /// palm's.
 double skinWebLengthMm(const Rig& rig, const SkinRegion& region);
 
+/// @brief Radius (mm) of the smooth maximum that clips a digit-group region at the mid-surface to
+/// the other digits (SkinRegionField's contactBlendMm). 0 (a plain maximum) for the phalanges,
+/// whose clip is the flat face where two digits press together: rounded, its rim left slits
+/// between touching fingertips (the built-in index wave's frame 6: two more handles). 1 mm for
+/// the thumb's metacarpal and thenar regions, which meet that mid-surface at an angle across the
+/// first web space and the thenar's ulnar side: a plain maximum cut ridges there (the normal
+/// turned by up to 120 degrees within 0.5 mm on the built-in hand at rest, 93 on MyoHand;
+/// Skin.NoRidgeWhereTheThumbIsClipped).
+double skinContactBlendMm(const SkinRegion& region);
+
 /// @brief Radius (mm) of a control point's weight in its region's blend (SkinField): about two
 /// spacings on the fingers, about three on the palm, where the points bridging the grooves between
 /// tendons are sparse. A region also fits its neighbours' points within this radius.
