@@ -847,15 +847,19 @@ HeightProfile heightProfile(const OrganField& skin, const std::vector<Vec3>& sta
     return out;
 }
 
-// The skin function's unit normal at p (central differences, 0.01 mm).
-Vec3 skinNormal(const OrganField& skin, const Vec3& p) {
+// The skin function's gradient at p (central differences, 0.01 mm).
+Vec3 skinGradient(const OrganField& skin, const Vec3& p) {
     const double h = 0.01;
     Vec3 g;
     for (int a = 0; a < 3; ++a) {
         const Vec3 e = h * Vec3::Unit(a);
         g[a] = (skin.value(p + e) - skin.value(p - e)) / (2 * h);
     }
-    return g.normalized();
+    return g;
+}
+
+Vec3 skinNormal(const OrganField& skin, const Vec3& p) {
+    return skinGradient(skin, p).normalized();
 }
 
 // p moved onto the skin function's zero set (four Newton steps along the gradient).
@@ -863,12 +867,7 @@ Vec3 ontoSkin(const OrganField& skin, Vec3 p) {
     for (int step = 0; step < 4; ++step) {
         const double v = skin.value(p);
         if (std::abs(v) < 1e-5) break;
-        const double h = 0.01;
-        Vec3 g;
-        for (int a = 0; a < 3; ++a) {
-            const Vec3 e = h * Vec3::Unit(a);
-            g[a] = (skin.value(p + e) - skin.value(p - e)) / (2 * h);
-        }
+        const Vec3 g = skinGradient(skin, p);
         if (g.squaredNorm() < 1e-12) break;
         p -= v * g / g.squaredNorm();
     }
