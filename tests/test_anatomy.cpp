@@ -739,3 +739,29 @@ TEST(DefaultAnatomy, TendonsFollowTheirBonesAndFlexorsShortenInFlexion) {
     for (const PosedCurve& c : atRest)
         EXPECT_NEAR(c.radiusScale, 1.0, 1e-9);
 }
+
+// The built-in anatomy starts the extrinsic tendons at most 55 mm up the forearm. On a skeleton
+// with a whole forearm (MyoHand's bones without their tendons) the rest is bare bone, and the skin
+// there wraps the radius and the ulna separately (a window between them: Euler characteristic 0
+// at rest, docs/skin.md "Known limits"), so prepare says so. The built-in hand's short forearm,
+// and MyoHand's bones with their own tendons, get no warning.
+TEST(DefaultAnatomy, PrepareWarnsWhenItLeavesTheForearmBare) {
+    PrepareOptions builtin;
+    builtin.skin = "builtin";
+    const PreparedRig hand = prepareRig(builtin);
+    EXPECT_TRUE(hand.warnings.empty());
+    EXPECT_LT(defaultAnatomyBareForearmMm(hand.rig), 30.0);
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    if (test::sanitizedRun()) GTEST_SKIP() << "MyoHand's skin rig: Release suite only";
+    PrepareOptions bones = builtin;
+    bones.skeleton = dir + "/bones.obj";
+    const PreparedRig bare = prepareRig(bones);
+    ASSERT_EQ(bare.warnings.size(), 1u);
+    EXPECT_NE(bare.warnings[0].find("mm of this forearm without tendons or muscles"),
+              std::string::npos);
+    // MyoHand's ulna is 266 mm long; the tendons start within 55 mm of the capitate.
+    EXPECT_GT(defaultAnatomyBareForearmMm(bare.rig), 150.0);
+    PrepareOptions withTendons = bones;
+    withTendons.myohandTendons = dir + "/tendons.json";
+    EXPECT_TRUE(prepareRig(withTendons).warnings.empty());
+}

@@ -166,7 +166,42 @@ AnatomyCurve muscle(const std::string& name, double maxMm, double endMm,
     return c;
 }
 
+// How far (mm) bone's bounds reach proximal of `wrist` along the hand's distal axis.
+double proximalExtentMm(const Rig& rig, int bone, const Vec3& wrist) {
+    const RigBone& f = rig.bones[size_t(bone)];
+    const Aabb& b = f.boundsBone;
+    double extent = 0;
+    for (int i = 0; i < 8; ++i) {
+        const Vec3 corner((i & 1) ? b.hi.x() : b.lo.x(), (i & 2) ? b.hi.y() : b.lo.y(),
+                          (i & 4) ? b.hi.z() : b.lo.z());
+        extent = std::max(extent, (wrist - f.worldFromBoneRest() * corner).dot(rig.hand.distal));
+    }
+    return extent;
+}
+
+// How far proximal of the capitate (`wrist`) the extrinsic tendons start on the root bone: 5 mm
+// short of its end, between 10 mm and kForearmReachMm.
+double tendonStartReachMm(const Rig& rig, const Vec3& wrist) {
+    return std::min(kForearmReachMm, std::max(10.0, proximalExtentMm(rig, rig.root, wrist) - 5.0));
+}
+
+int capitateOf(const Rig& rig) {
+    const int p = rig.bones[size_t(findRay(rig, 3).mc)].parent;
+    if (p < 0 || rig.bones[size_t(p)].kind != BoneKind::Carpal)
+        throw Error("built-in anatomy: no carpal under the middle metacarpal");
+    return p;
+}
+
 } // namespace
+
+double defaultAnatomyBareForearmMm(const Rig& rig) {
+    const Vec3 wrist = Placer(rig).centroid(capitateOf(rig));
+    double extent = 0;
+    for (size_t i = 0; i < rig.bones.size(); ++i)
+        if (rig.bones[i].kind == BoneKind::Forearm)
+            extent = std::max(extent, proximalExtentMm(rig, int(i), wrist));
+    return std::max(0.0, extent - tendonStartReachMm(rig, wrist));
+}
 
 AnatomyDescription buildDefaultAnatomy(const Rig& rig) {
     const Placer at(rig);
@@ -180,7 +215,7 @@ AnatomyDescription buildDefaultAnatomy(const Rig& rig) {
         return p;
     };
     const int trapezium = carpalParent(rays[1].mc, "under the thumb metacarpal");
-    const int capitate = carpalParent(rays[3].mc, "under the middle metacarpal");
+    const int capitate = capitateOf(rig);
     const int hamate = carpalParent(rays[5].mc, "under the little-finger metacarpal");
     // Pisiform: the most palmar carpal on the ulnar side of the capitate.
     const HandAxes& hand = rig.hand;
@@ -198,17 +233,7 @@ AnatomyDescription buildDefaultAnatomy(const Rig& rig) {
     const int forearm = rig.root;
     // Extrinsic tendons start on the forearm, up to kForearmReachMm proximal to the capitate.
     const Vec3 wrist = at.centroid(capitate);
-    double reach = 0;
-    {
-        const RigBone& f = rig.bones[size_t(forearm)];
-        for (int i = 0; i < 8; ++i) {
-            const Aabb& b = f.boundsBone;
-            const Vec3 corner((i & 1) ? b.hi.x() : b.lo.x(), (i & 2) ? b.hi.y() : b.lo.y(),
-                              (i & 4) ? b.hi.z() : b.lo.z());
-            reach = std::max(reach, (wrist - f.worldFromBoneRest() * corner).dot(hand.distal));
-        }
-    }
-    reach = std::min(kForearmReachMm, std::max(10.0, reach - 5.0));
+    const double reach = tendonStartReachMm(rig, wrist);
     // Tendons spread across the wrist like the rays they go to: a ray's radial offset (mm).
     auto sideOf = [&](int digit) { return (at.centroid(rays[digit].mc) - wrist).dot(hand.radial); };
     auto forearmPoint = [&](int digit, double palmarMm) {

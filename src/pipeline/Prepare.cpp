@@ -10,7 +10,15 @@
 #include "skeleton/DefaultHand.h"
 #include "skin/SkinBinding.h"
 
+#include <cmath>
+
 namespace handvdb {
+
+namespace {
+// A bare stretch of forearm longer than this gets a warning: the built-in hand's forearm is
+// shorter (18 mm bare), a scanned one far longer (MyoHand's bones: 228 mm).
+constexpr double kBareForearmWarningMm = 30.0;
+} // namespace
 
 PreparedRig prepareRig(const PrepareOptions& options) {
     PreparedRig out;
@@ -45,6 +53,16 @@ PreparedRig prepareRig(const PrepareOptions& options) {
         const auto internal =
             skinInternalField(out.rig, worldFromBone(out.rig, restPose(out.rig)), 4.0);
         out.rig.skin = bindSkin(out.rig, internal, internal->organs().front());
+        // The built-in anatomy's tendons start at most 55 mm up the forearm; over a longer one
+        // the skin has only the bones to follow (docs/skin.md, Known limits).
+        const bool builtinAnatomy = options.myohandTendons.empty() && options.anatomy == "builtin";
+        const double bare = builtinAnatomy ? defaultAnatomyBareForearmMm(out.rig) : 0.0;
+        if (bare > kBareForearmWarningMm)
+            out.warnings.push_back(
+                "the built-in anatomy leaves " + std::to_string(int(std::lround(bare))) +
+                " mm of this forearm without tendons or muscles: the skin there wraps the bare "
+                "forearm bones (docs/skin.md, Known limits); --myohand-tendons or an --anatomy "
+                "file with forearm muscles gives it more to follow");
     } else if (options.skin != "none") {
         throw Error("--skin must be builtin or none, got '" + options.skin + "'");
     }

@@ -29,6 +29,8 @@ struct PrepareOptions {
 struct PreparedRig {
     Rig rig;                    ///< with rig.anatomy and rig.skin bound
     AnatomyDescription anatomy; ///< the anatomy as given (world rest pose)
+    /// What the result lacks that the user may not expect, one line each (the CLI prints them).
+    std::vector<std::string> warnings;
 };
 
 /// @brief Reads the skeleton, rigs it, reads or builds the anatomy and binds it to the rig, then

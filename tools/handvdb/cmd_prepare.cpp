@@ -75,6 +75,8 @@ void addPrepareCommand(CLI::App& app) {
             rig.anatomy.wraps.size(), rig.skin.regions.size(), rig.skin.points.size(), seconds,
             args->out.c_str());
         if (!args->anatomyOut.empty()) std::printf("anatomy -> %s\n", args->anatomyOut.c_str());
+        for (const std::string& w : prepared.warnings)
+            std::fprintf(stderr, "handvdb: warning: %s\n", w.c_str());
     });
 }
 
