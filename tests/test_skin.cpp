@@ -847,7 +847,9 @@ HeightProfile heightProfile(const OrganField& skin, const std::vector<Vec3>& sta
     return out;
 }
 
-// The skin function's gradient at p (central differences, 0.01 mm).
+// The skin function's gradient at p (central differences, 0.01 mm). Not OrganField::gradient:
+// its 1e-4 mm step is finer than the scale on which the function is smooth, and with it the
+// test below saw normals flip by up to 179 degrees within 0.5 mm on both hands.
 Vec3 skinGradient(const OrganField& skin, const Vec3& p) {
     const double h = 0.01;
     Vec3 g;

@@ -185,17 +185,22 @@ double tendonStartReachMm(const Rig& rig, const Vec3& wrist) {
     return std::min(kForearmReachMm, std::max(10.0, proximalExtentMm(rig, rig.root, wrist) - 5.0));
 }
 
-int capitateOf(const Rig& rig) {
-    const int p = rig.bones[size_t(findRay(rig, 3).mc)].parent;
+// The carpal a metacarpal sits on; `what` names it for the error.
+int carpalUnder(const Rig& rig, int metacarpal, const char* what) {
+    const int p = rig.bones[size_t(metacarpal)].parent;
     if (p < 0 || rig.bones[size_t(p)].kind != BoneKind::Carpal)
-        throw Error("built-in anatomy: no carpal under the middle metacarpal");
+        throw Error(std::string("built-in anatomy: no carpal ") + what);
     return p;
+}
+
+int capitateUnder(const Rig& rig, const Ray& middle) {
+    return carpalUnder(rig, middle.mc, "under the middle metacarpal");
 }
 
 } // namespace
 
 double defaultAnatomyBareForearmMm(const Rig& rig) {
-    const Vec3 wrist = Placer(rig).centroid(capitateOf(rig));
+    const Vec3 wrist = Placer(rig).centroid(capitateUnder(rig, findRay(rig, 3)));
     double extent = 0;
     for (size_t i = 0; i < rig.bones.size(); ++i)
         if (rig.bones[i].kind == BoneKind::Forearm)
@@ -208,15 +213,9 @@ AnatomyDescription buildDefaultAnatomy(const Rig& rig) {
     Ray rays[6];
     for (int d = 1; d <= 5; ++d)
         rays[d] = findRay(rig, d);
-    auto carpalParent = [&](int bone, const char* what) {
-        const int p = rig.bones[size_t(bone)].parent;
-        if (p < 0 || rig.bones[size_t(p)].kind != BoneKind::Carpal)
-            throw Error(std::string("built-in anatomy: no carpal ") + what);
-        return p;
-    };
-    const int trapezium = carpalParent(rays[1].mc, "under the thumb metacarpal");
-    const int capitate = capitateOf(rig);
-    const int hamate = carpalParent(rays[5].mc, "under the little-finger metacarpal");
+    const int trapezium = carpalUnder(rig, rays[1].mc, "under the thumb metacarpal");
+    const int capitate = capitateUnder(rig, rays[3]);
+    const int hamate = carpalUnder(rig, rays[5].mc, "under the little-finger metacarpal");
     // Pisiform: the most palmar carpal on the ulnar side of the capitate.
     const HandAxes& hand = rig.hand;
     int pisiform = hamate;

@@ -14,7 +14,7 @@ namespace handvdb::cli {
 /// Splits "a, b,c" into {"a", "b", "c"} (blanks trimmed, empty items dropped).
 std::vector<std::string> splitList(const std::string& commaSeparated);
 
-/// Adds --skin-smoothing MM (FrameOptions::skinSmoothingMm; sampleFrame checks its range).
+/// Adds --skin-smoothing MM (FrameOptions::skinSmoothingMm; checkFrameOptions checks it).
 void addSkinSmoothingOption(CLI::App& cmd, double& skinSmoothingMm);
 
 void addPrepareCommand(CLI::App& app);
