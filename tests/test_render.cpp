@@ -10,6 +10,7 @@
 #include "render/EmbreeScene.h"
 #include "render/FieldRayMarch.h"
 #include "render/ImageCompare.h"
+#include "render/PixelRandom.h"
 #include "render/Renderer.h"
 #include "render/Validation.h"
 
@@ -17,6 +18,7 @@
 #include <openvdb/tools/LevelSetSphere.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -303,6 +305,86 @@ TEST(RenderDeterminism, SameImageForAnyThreadCount) {
     EXPECT_EQ(parallel.rgb, serial.rgb);
     EXPECT_EQ(parallel.organ, serial.organ);
     EXPECT_EQ(parallel.depth, serial.depth);
+}
+
+TEST(PixelRandom, NeighbouringPixelsDrawUnrelatedNumbers) {
+    // Streams seeded i and i + k (k = 1..3) share no value among their first 16 draws; before
+    // the seed was hashed, they shared 16 - k of them.
+    size_t shared = 0;
+    double sum = 0;
+    for (uint64_t i = 0; i < 1000; ++i) {
+        std::vector<double> draws[4];
+        for (uint64_t k = 0; k < 4; ++k) {
+            PixelRandom rng(i + k);
+            for (int n = 0; n < 16; ++n)
+                draws[k].push_back(rng.next());
+        }
+        for (double u : draws[0]) {
+            EXPECT_GE(u, 0.0);
+            EXPECT_LT(u, 1.0);
+            sum += u;
+            for (uint64_t k = 1; k < 4; ++k)
+                shared += std::count(draws[k].begin(), draws[k].end(), u);
+        }
+    }
+    EXPECT_EQ(shared, 0u);
+    EXPECT_NEAR(sum / 16000.0, 0.5, 0.01);
+}
+
+TEST(RenderAmbientOcclusion, NoiseIsNotCorrelatedAlongRows) {
+    // The noise of a 4-ray AO render (its difference from a 256-ray one, less its local mean) is
+    // uncorrelated between pixels two apart, along a row as along a column. With the unhashed
+    // per-pixel seeds those pixels shared 7 of their 8 random numbers' pairs, and the
+    // correlation along a row was 0.46: streaks in every render.
+    constexpr int kSide = 192;
+    auto organs = fingerDemoOrgans();
+    RenderScene scene;
+    for (const auto& o : organs)
+        scene.organs.push_back(fieldOrgan(o.name(), o, 1.0));
+    const Camera cam = cameraPreset("three-quarter", scene.bounds(), kSide, kSide);
+    RenderOptions noisy;
+    noisy.aoSamples = 4;
+    noisy.shadows = false;
+    RenderOptions reference = noisy;
+    reference.aoSamples = 256;
+    const RenderImage a = renderScene(scene, cam, noisy), b = renderScene(scene, cam, reference);
+    const auto at = [&](int x, int y) { return size_t(y * kSide + x); };
+    std::vector<double> noise(size_t(kSide * kSide), std::nan(""));
+    for (size_t i = 0; i < noise.size(); ++i)
+        if (a.organ[i] >= 0 && a.organ[i] == b.organ[i])
+            noise[i] = double(a.rgb[3 * i]) - double(b.rgb[3 * i]);
+    // Less its mean over 7 x 7 pixels: the 4-ray estimate's bias after tone mapping varies
+    // smoothly over the image and would read as correlation.
+    std::vector<double> highPass(noise.size(), std::nan(""));
+    for (int y = 0; y < kSide; ++y)
+        for (int x = 0; x < kSide; ++x) {
+            if (std::isnan(noise[at(x, y)])) continue;
+            double sum = 0;
+            int n = 0;
+            for (int v = std::max(0, y - 3); v <= std::min(kSide - 1, y + 3); ++v)
+                for (int u = std::max(0, x - 3); u <= std::min(kSide - 1, x + 3); ++u)
+                    if (!std::isnan(noise[at(u, v)])) sum += noise[at(u, v)], ++n;
+            highPass[at(x, y)] = noise[at(x, y)] - sum / n;
+        }
+    const auto correlation = [&](int dx, int dy) {
+        double sxy = 0, sxx = 0, syy = 0, sx = 0, sy = 0;
+        size_t n = 0;
+        for (int y = 0; y + dy < kSide; ++y)
+            for (int x = 0; x + dx < kSide; ++x) {
+                const double u = highPass[at(x, y)], v = highPass[at(x + dx, y + dy)];
+                if (std::isnan(u) || std::isnan(v)) continue;
+                sx += u, sy += v, sxx += u * u, syy += v * v, sxy += u * v, ++n;
+            }
+        EXPECT_GT(n, 2000u);
+        const double mx = sx / double(n), my = sy / double(n);
+        return (sxy / double(n) - mx * my) /
+               std::sqrt((sxx / double(n) - mx * mx) * (syy / double(n) - my * my));
+    };
+    const double alongRow = correlation(2, 0), alongColumn = correlation(0, 2);
+    std::cout << "AO noise correlation two pixels apart: along a row " << alongRow
+              << ", along a column " << alongColumn << "\n";
+    EXPECT_LT(std::abs(alongRow), 0.15);
+    EXPECT_LT(std::abs(alongColumn), 0.15);
 }
 
 TEST(RenderCamera, PresetsFrameTheBoundsAndOrientTheHand) {

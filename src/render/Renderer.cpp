@@ -2,6 +2,7 @@
 
 #include "core/Error.h"
 #include "render/EmbreeScene.h"
+#include "render/PixelRandom.h"
 #include "render/Shading.h"
 
 #include <tbb/blocked_range2d.h>
@@ -24,20 +25,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 /// float precision of mesh vertices at hand coordinates (~1e-5 mm), far below any organ's size.
 constexpr double kSurfaceEpsilon = 1e-2;
 
-/// Small counter-based generator: reproducible per pixel and sample whatever the threading.
-struct Rng {
-    uint64_t state;
-    explicit Rng(uint64_t seed) : state(seed * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull) {}
-    double next() {
-        state += 0x9E3779B97F4A7C15ull;
-        uint64_t z = state;
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-        z ^= z >> 31;
-        return double(z >> 11) * (1.0 / 9007199254740992.0);
-    }
-};
-
 void orthonormalBasis(const Vec3& n, Vec3& t, Vec3& b) {
     t = (std::abs(n.x()) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0)).cross(n).normalized();
     b = n.cross(t);
@@ -49,7 +36,7 @@ struct Tracer {
     const RenderOptions& options;
     LightRig lights;
 
-    double ambientVisibility(const Vec3& p, const Vec3& n, Rng& rng) const {
+    double ambientVisibility(const Vec3& p, const Vec3& n, PixelRandom& rng) const {
         if (options.aoSamples <= 0) return 1.0;
         Vec3 t, b;
         orthonormalBasis(n, t, b);
@@ -66,7 +53,7 @@ struct Tracer {
     }
 
     /// Colour along one ray; first (if given) receives the first front-facing hit.
-    Vec3 trace(const Vec3& eye, const Vec3& dir, Rng& rng, SurfaceHit* first) const {
+    Vec3 trace(const Vec3& eye, const Vec3& dir, PixelRandom& rng, SurfaceHit* first) const {
         Vec3 color = Vec3::Zero();
         double transmittance = 1.0;
         double tNear = 0.0;
@@ -134,7 +121,7 @@ RenderImage renderScene(const RenderScene& scene, const Camera& camera,
                 for (int y = ty * tile; y < std::min(camera.height, (ty + 1) * tile); ++y)
                     for (int x = tx * tile; x < std::min(camera.width, (tx + 1) * tile); ++x) {
                         const size_t i = image.index(x, y);
-                        Rng rng(uint64_t(i) + 1);
+                        PixelRandom rng{uint64_t(i)};
                         SurfaceHit first;
                         Vec3 color = Vec3::Zero();
                         if (s == 1) {
