@@ -938,6 +938,54 @@ TEST(Skin, NoRidgeWhereTheThumbIsClippedMyoHand) {
     expectNoRidgeWhereTheThumbIsClipped(myohandSkinRig(dir), box, "MyoHand");
 }
 
+// Where a group's fit passes under the organs moved out by the minimum thickness (over a tendon's
+// ridge no control point sits on), the minimum forms the skin. Met by a plain minimum it cut
+// creases along the ridge's edges: over the rest skin's vertices within 1.25 mm of the organs
+// (every third of the 1 mm mesh, each moved onto the function), the normal turned by more than
+// 30 degrees within 0.5 mm at 66 of 521 on the built-in hand (at most 59) and at 248 of 1,161 on
+// MyoHand (at most 102); with the blend's radius set to zero here, at 70 and 76. Met by the
+// smooth minimum (kMinThicknessBlendMm, 1.5 mm), the skin
+// lifts off the minimum at most of them: 0 of 116 (at most 21) and 1 of 201 (52, where the index
+// group's support begins beside the middle finger's back).
+void expectNoCreaseAtTheMinimumThickness(const Rig& rig, size_t allowedOver30,
+                                         const std::string& what) {
+    FrameOptions options;
+    options.voxelSizeMm = 1.0;
+    const FrameResult frame = sampleFrame(rig, restPose(rig), options);
+    const TriangleMesh mesh = marchingTetrahedra(*gridNamed(frame, "skin"));
+    const PosedSkin rest = restSkin(rig);
+    std::vector<Vec3> starts;
+    for (size_t i = 0; i < mesh.vertices.size(); i += 3)
+        starts.push_back(mesh.vertices[i]);
+    std::vector<double> turn(starts.size(), -1.0);
+    tbb::parallel_for(size_t(0), starts.size(), [&](size_t i) {
+        const Vec3 p = ontoSkin(rest.skin, starts[i]);
+        if (rest.internal->value(p) > rig.skin.minThicknessMm + 0.25) return;
+        turn[i] = largestNormalTurnDeg(rest.skin, p, 0.5);
+    });
+    size_t near = 0, over30 = 0;
+    for (double t : turn)
+        near += t >= 0, over30 += t > 30.0;
+    const double largest = *std::max_element(turn.begin(), turn.end());
+    std::cout << what << ": of " << near
+              << " skin points within 1.25 mm of the organs, the normal turns by more than 30 "
+                 "degrees within 0.5 mm at "
+              << over30 << " (at most " << largest << ")\n";
+    EXPECT_LE(over30, allowedOver30) << what;
+    EXPECT_LT(largest, 60.0) << what;
+}
+
+TEST(Skin, NoCreaseAtTheMinimumThickness) {
+    if (test::sanitizedRun()) GTEST_SKIP() << "Release suite only (about 10^6 skin evaluations)";
+    expectNoCreaseAtTheMinimumThickness(builtinRig(), 0, "built-in");
+}
+
+TEST(Skin, NoCreaseAtTheMinimumThicknessMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    expectNoCreaseAtTheMinimumThickness(myohandSkinRig(dir), 2, "MyoHand");
+}
+
 // Where a digit's points end over the palm its skin fades onto the palm's instead of ending in
 // a cliff: MyoHand's middle finger wraps its extensor tendon in a ridge about 3.5 mm high that
 // ends about 7 mm proximal of the knuckle. Along four lines over the ridge's crest (x = 21-24 mm,

@@ -55,6 +55,16 @@ constexpr double kMaxReachMm = 14.0;
 // 2 mm of each other. Not toward the palm: a finger's points near its knuckle lie on the palm's
 // surface, and the blend would bury them (the thickness test).
 constexpr double kDigitUnionBlendMm = 2.0;
+// Each group's skin meets the minimum thickness (I - minThicknessMm) by a smooth minimum of this
+// radius (mm), scaled by the group's share of its own weight. With the plain minimum the skin
+// had a crease wherever the fit passed under a tendon's ridge with no point on it and the
+// minimum took over: a flat-topped ridge with sharp edges, beads along the fingers' backs (built-in
+// middle finger, dorsal close-up at 0.5 mm). The blend moves the skin out by at most 0.375 mm,
+// only where the fit lies within 1.5 mm of the minimum. Scaled by the share, a group whose weight
+// fades (its value tends to its fallback, which is the minimum itself) lifts nothing, so the
+// skin stays continuous where a group's support begins. 2 mm gave MyoHand a handle at rest once
+// smoothed, and buried 18 of its 1,732 points (docs/skin.md, The function).
+constexpr double kMinThicknessBlendMm = 1.5;
 // In the palmar web between two fingers' bases the skin is one sheet, not two faces meeting at
 // the mid-surface: there a finger's proximal phalanx may pass the mid-surface to the next digit
 // by up to this much (mm). Clipped at the mid-surface, each finger's skin ended in a flat face
@@ -460,6 +470,14 @@ double SkinPrimitive::value(const Vec3& p) const {
     // groups' shares of their own weight (w / (w + eps)): a group whose weight has nearly faded
     // is its fallback, I - minThicknessMm, and lifted the skin in patches that ended where its
     // weight reached zero (a jump in the value: beads and seams along the fingers' backs).
+    // Each group meets the minimum thickness smoothly (kMinThicknessBlendMm).
+    const double thinnest = b.inner - minThicknessMm_;
+    for (int g = 0; g < kGroups; ++g) {
+        if (!b.weighted(g)) continue;
+        const double plain = std::min(b.group[g], thinnest);
+        const double lift = plain - smoothMinimum(b.group[g], thinnest, kMinThicknessBlendMm);
+        b.group[g] = plain - b.weightShare[g] * lift;
+    }
     double digitsValue = OrganField::kFarOutside;
     for (int g = 1; g < kGroups; ++g)
         if (b.weighted(g)) digitsValue = std::min(digitsValue, b.group[g]);
@@ -474,9 +492,9 @@ double SkinPrimitive::value(const Vec3& p) const {
         }
     }
     double v = b.weighted(0) ? std::min(b.group[0], digitsValue) : digitsValue;
-    if (v >= OrganField::kFarOutside) v = b.inner - minThicknessMm_;
+    if (v >= OrganField::kFarOutside) v = thinnest;
     v = std::max(v, b.inner - maxReachMm_);
-    return std::min(v, b.inner - minThicknessMm_);
+    return std::min(v, thinnest);
 }
 
 bool SkinPrimitive::appendChangedBounds(const FieldPrimitive& earlierPrimitive,

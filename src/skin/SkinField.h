@@ -130,11 +130,13 @@ double skinOneSidedness(const SkinRegionField::NeighbourMoments& moments, double
 ///
 ///     group_g(p) = (W_g f_g + eps F) / (W_g + eps) - W_g / (W_g + eps) c_g(p)
 ///     digit g:   group_g += e_g s(a) a,  a = group_0 - group_g > 0
+///     every g:   group_g  = min(group_g, F) - u_g (min(group_g, F) - smoothMinimum(group_g, F,
+///                           1.5 mm)): the minimum thickness met without a crease
 ///     digits(p)  = min( min_g group_g,  min_{g<h} min(group_g, group_h) - u_g u_h L_gh )
 ///                  over the digit groups whose weight reaches p, with the pair's lift L_gh =
 ///                  min(group_g, group_h) - smoothMinimum(group_g, group_h, 2 mm) >= 0 and
 ///                  u_g = W_g / (W_g + eps): a group whose weight fades lifts nothing
-///     value(p)   = min( max( min(group_0, digits), I - maxReachMm ), I - minThicknessMm )
+///     value(p)   = min( max( min(group_0, digits), I - maxReachMm ), F )
 ///
 /// with W_g f_g = sum over the group's regions r of w_r f_r, W_g = sum of w_r, F = I(p) -
 /// minThicknessMm, and c_g the group's SkinPassThrough, which moves the group's blend onto the
