@@ -601,8 +601,9 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
     // pushed out by at most 1.5 mm, not beside another digit), and the palm's group also dips
     // under the digits' points it covers near the knuckles; what is left is inside the skin,
     // where the blend bridges a groove or the digits' smooth union lies over a point (docs/skin.md,
-    // known limits). On the skin within half a voxel (2026-12-23): 99.8 % built-in, 99.5 %
-    // MyoHand, none outside it (99.6 % and 99.2 % before the palm's regions fitted each other's
+    // known limits). On the skin within half a voxel (2026-12-24): 99.6 % built-in, 99.2 %
+    // MyoHand, none outside it (99.8 % and 99.5 % before the minimum thickness was met by a
+    // smooth minimum; 99.6 % and 99.2 % before the palm's regions fitted each other's
     // points 2 R inward; 99.5 % built-in before the digits' edge fade); 99.2 % and 98.8 %
     // before the palm's dip and the outward cap,
     // 98.2 % and 99.0 % before the thumb's metacarpal regions were clipped at the mid-surface,
