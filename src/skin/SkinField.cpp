@@ -465,11 +465,6 @@ double SkinPrimitive::value(const Vec3& p) const {
             b.group[g] +=
                 pull * above * (1.0 - smoothStep((above - kEdgeFadeFullMm) / kEdgeFadeSpanMm));
         }
-    // The digits' groups are joined by a smooth union, the palm by a plain one. The smooth
-    // union is the plain minimum lowered by each pair's smooth-minimum lift, scaled by both
-    // groups' shares of their own weight (w / (w + eps)): a group whose weight has nearly faded
-    // is its fallback, I - minThicknessMm, and lifted the skin in patches that ended where its
-    // weight reached zero (a jump in the value: beads and seams along the fingers' backs).
     // Each group meets the minimum thickness smoothly (kMinThicknessBlendMm).
     const double thinnest = b.inner - minThicknessMm_;
     for (int g = 0; g < kGroups; ++g) {
@@ -478,6 +473,11 @@ double SkinPrimitive::value(const Vec3& p) const {
         const double lift = plain - smoothMinimum(b.group[g], thinnest, kMinThicknessBlendMm);
         b.group[g] = plain - b.weightShare[g] * lift;
     }
+    // The digits' groups are joined by a smooth union, the palm by a plain one. The smooth
+    // union is the plain minimum lowered by each pair's smooth-minimum lift, scaled by both
+    // groups' shares of their own weight (w / (w + eps)): a group whose weight has nearly faded
+    // is its fallback, I - minThicknessMm, and lifted the skin in patches that ended where its
+    // weight reached zero (a jump in the value: beads and seams along the fingers' backs).
     double digitsValue = OrganField::kFarOutside;
     for (int g = 1; g < kGroups; ++g)
         if (b.weighted(g)) digitsValue = std::min(digitsValue, b.group[g]);
