@@ -396,9 +396,7 @@ TEST(RenderCamera, PresetsFrameTheBoundsAndOrientTheHand) {
             const Camera cam = cameraPreset(name, hand, w, h);
             double maxFill = 0.0;
             for (int k = 0; k < 8; ++k) {
-                const Vec3 p((k & 1) ? hand.hi.x() : hand.lo.x(),
-                             (k & 2) ? hand.hi.y() : hand.lo.y(),
-                             (k & 4) ? hand.hi.z() : hand.lo.z());
+                const Vec3 p = hand.corner(k);
                 double px, py;
                 ASSERT_TRUE(cam.project(p, px, py)) << name;
                 EXPECT_GE(px, 0.0) << name;

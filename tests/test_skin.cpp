@@ -893,6 +893,18 @@ double largestNormalTurnDeg(const OrganField& skin, const Vec3& p, double stepMm
     return largest;
 }
 
+// Every stride-th vertex of the rest pose's skin mesh at 1 mm (marching tetrahedra of the grid).
+std::vector<Vec3> restSkinMeshVertices(const Rig& rig, size_t stride) {
+    FrameOptions options;
+    options.voxelSizeMm = 1.0;
+    const FrameResult frame = sampleFrame(rig, restPose(rig), options);
+    const TriangleMesh mesh = marchingTetrahedra(*gridNamed(frame, "skin"));
+    std::vector<Vec3> out;
+    for (size_t i = 0; i < mesh.vertices.size(); i += stride)
+        out.push_back(mesh.vertices[i]);
+    return out;
+}
+
 // The thumb's metacarpal and thenar regions are clipped at the mid-surface to the other digits
 // (Contact between fingers) and meet it at an angle across the first web space and along the
 // thenar's ulnar side. With a plain maximum the clip cut ridges there. Over the skin's vertices
@@ -901,13 +913,9 @@ double largestNormalTurnDeg(const OrganField& skin, const Vec3& p, double stepMm
 // thenar's ulnar edge) and 93 on MyoHand (the dorsal first web space). With the clip's smooth
 // maximum (skinContactBlendMm, 1 mm) it turns by at most 38 and 35 degrees.
 void expectNoRidgeWhereTheThumbIsClipped(const Rig& rig, const Aabb& box, const std::string& what) {
-    FrameOptions options;
-    options.voxelSizeMm = 1.0;
-    const FrameResult frame = sampleFrame(rig, restPose(rig), options);
-    const TriangleMesh mesh = marchingTetrahedra(*gridNamed(frame, "skin"));
     std::vector<Vec3> starts;
-    for (size_t i = 0; i < mesh.vertices.size(); i += 2) // every other vertex: about 1 per mm^2
-        if (box.contains(mesh.vertices[i])) starts.push_back(mesh.vertices[i]);
+    for (const Vec3& v : restSkinMeshVertices(rig, 2)) // every other vertex: about 1 per mm^2
+        if (box.contains(v)) starts.push_back(v);
     ASSERT_GT(starts.size(), 5000u) << what;
     const PosedSkin rest = restSkin(rig);
     std::vector<double> turn(starts.size());
@@ -945,19 +953,13 @@ TEST(Skin, NoRidgeWhereTheThumbIsClippedMyoHand) {
 // (every third of the 1 mm mesh, each moved onto the function), the normal turned by more than
 // 30 degrees within 0.5 mm at 66 of 521 on the built-in hand (at most 59) and at 248 of 1,161 on
 // MyoHand (at most 102); with the blend's radius set to zero here, at 70 and 76. Met by the
-// smooth minimum (kMinThicknessBlendMm, 1.5 mm), the skin
-// lifts off the minimum at most of them: 0 of 116 (at most 21) and 1 of 201 (52, where the index
-// group's support begins beside the middle finger's back).
+// smooth minimum (kMinThicknessBlendMm, 1.5 mm), the skin lifts off the minimum at most of them:
+// 0 of 116 (at most 21) and 1 of 201 (52, where the index group's support begins beside the
+// middle finger's back).
 void expectNoCreaseAtTheMinimumThickness(const Rig& rig, size_t allowedOver30,
                                          const std::string& what) {
-    FrameOptions options;
-    options.voxelSizeMm = 1.0;
-    const FrameResult frame = sampleFrame(rig, restPose(rig), options);
-    const TriangleMesh mesh = marchingTetrahedra(*gridNamed(frame, "skin"));
+    const std::vector<Vec3> starts = restSkinMeshVertices(rig, 3);
     const PosedSkin rest = restSkin(rig);
-    std::vector<Vec3> starts;
-    for (size_t i = 0; i < mesh.vertices.size(); i += 3)
-        starts.push_back(mesh.vertices[i]);
     std::vector<double> turn(starts.size(), -1.0);
     tbb::parallel_for(size_t(0), starts.size(), [&](size_t i) {
         const Vec3 p = ontoSkin(rest.skin, starts[i]);

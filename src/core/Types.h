@@ -66,14 +66,17 @@ struct Aabb {
     double squaredDistance(const Vec3& p) const {
         return (lo - p).cwiseMax(p - hi).cwiseMax(0.0).squaredNorm();
     }
+    /// Corner i (0..7): bit 0 picks hi.x over lo.x, bit 1 hi.y, bit 2 hi.z.
+    Vec3 corner(int i) const {
+        return Vec3((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(),
+                    (i & 4) ? hi.z() : lo.z());
+    }
     /// Bounds of this box after a rigid transform (the box of the 8 moved corners).
     Aabb transformed(const Rigid& t) const {
         Aabb b;
         if (empty()) return b;
-        for (int i = 0; i < 8; ++i) {
-            Vec3 c((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z());
-            b.expand(t * c);
-        }
+        for (int i = 0; i < 8; ++i)
+            b.expand(t * corner(i));
         return b;
     }
 };

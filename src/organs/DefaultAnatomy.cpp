@@ -169,13 +169,10 @@ AnatomyCurve muscle(const std::string& name, double maxMm, double endMm,
 // How far (mm) bone's bounds reach proximal of `wrist` along the hand's distal axis.
 double proximalExtentMm(const Rig& rig, int bone, const Vec3& wrist) {
     const RigBone& f = rig.bones[size_t(bone)];
-    const Aabb& b = f.boundsBone;
     double extent = 0;
-    for (int i = 0; i < 8; ++i) {
-        const Vec3 corner((i & 1) ? b.hi.x() : b.lo.x(), (i & 2) ? b.hi.y() : b.lo.y(),
-                          (i & 4) ? b.hi.z() : b.lo.z());
-        extent = std::max(extent, (wrist - f.worldFromBoneRest() * corner).dot(rig.hand.distal));
-    }
+    for (int i = 0; i < 8; ++i)
+        extent = std::max(
+            extent, (wrist - f.worldFromBoneRest() * f.boundsBone.corner(i)).dot(rig.hand.distal));
     return extent;
 }
 

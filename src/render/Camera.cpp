@@ -92,10 +92,7 @@ Camera framedCamera(const Camera& camera, const Aabb& bounds, double margin) {
     // |q.r| <= tx * depth and |q.u| <= ty * depth.
     double d = 1e-3;
     for (int i = 0; i < 8; ++i) {
-        const Vec3 corner((i & 1) ? bounds.hi.x() : bounds.lo.x(),
-                          (i & 2) ? bounds.hi.y() : bounds.lo.y(),
-                          (i & 4) ? bounds.hi.z() : bounds.lo.z());
-        const Vec3 q = corner - c.target;
+        const Vec3 q = bounds.corner(i) - c.target;
         const double z = q.dot(f);
         d = std::max(d, std::abs(q.dot(r)) / tx - z);
         d = std::max(d, std::abs(q.dot(u)) / ty - z);
