@@ -905,6 +905,28 @@ std::vector<Vec3> restSkinMeshVertices(const Rig& rig, size_t stride) {
     return out;
 }
 
+// The skin's normal turn within 0.5 mm (largestNormalTurnDeg) at every stride-th vertex of the
+// rest pose's 1 mm skin mesh inside box, each vertex moved onto the function.
+struct SkinTurns {
+    std::vector<Vec3> points;
+    std::vector<double> turnDeg;
+    size_t largest() const {
+        return size_t(std::max_element(turnDeg.begin(), turnDeg.end()) - turnDeg.begin());
+    }
+};
+SkinTurns restSkinTurnsInBox(const Rig& rig, const Aabb& box, size_t stride) {
+    SkinTurns out;
+    for (const Vec3& v : restSkinMeshVertices(rig, stride))
+        if (box.contains(v)) out.points.push_back(v);
+    const PosedSkin rest = restSkin(rig);
+    out.turnDeg.resize(out.points.size());
+    tbb::parallel_for(size_t(0), out.points.size(), [&](size_t i) {
+        out.points[i] = ontoSkin(rest.skin, out.points[i]);
+        out.turnDeg[i] = largestNormalTurnDeg(rest.skin, out.points[i], 0.5);
+    });
+    return out;
+}
+
 // The thumb's metacarpal and thenar regions are clipped at the mid-surface to the other digits
 // (Contact between fingers) and meet it at an angle across the first web space and along the
 // thenar's ulnar side. With a plain maximum the clip cut ridges there. Over the skin's vertices
@@ -913,21 +935,14 @@ std::vector<Vec3> restSkinMeshVertices(const Rig& rig, size_t stride) {
 // thenar's ulnar edge) and 93 on MyoHand (the dorsal first web space). With the clip's smooth
 // maximum (skinContactBlendMm, 1 mm) it turns by at most 38 and 35 degrees.
 void expectNoRidgeWhereTheThumbIsClipped(const Rig& rig, const Aabb& box, const std::string& what) {
-    std::vector<Vec3> starts;
-    for (const Vec3& v : restSkinMeshVertices(rig, 2)) // every other vertex: about 1 per mm^2
-        if (box.contains(v)) starts.push_back(v);
-    ASSERT_GT(starts.size(), 5000u) << what;
-    const PosedSkin rest = restSkin(rig);
-    std::vector<double> turn(starts.size());
-    tbb::parallel_for(size_t(0), starts.size(), [&](size_t i) {
-        turn[i] = largestNormalTurnDeg(rest.skin, ontoSkin(rest.skin, starts[i]), 0.5);
-    });
-    const size_t at = size_t(std::max_element(turn.begin(), turn.end()) - turn.begin());
-    const double largest = turn[at];
-    EXPECT_LT(largest, 60.0) << what << " at " << starts[at].transpose();
-    std::cout << what << ": over " << starts.size()
+    const SkinTurns turns = restSkinTurnsInBox(rig, box, 2); // every other vertex: ~1 per mm^2
+    ASSERT_GT(turns.points.size(), 5000u) << what;
+    const size_t at = turns.largest();
+    const double largest = turns.turnDeg[at];
+    EXPECT_LT(largest, 60.0) << what << " at " << turns.points[at].transpose();
+    std::cout << what << ": over " << turns.points.size()
               << " skin points around the thumb's clip, the normal turns by at most " << largest
-              << " degrees within 0.5 mm (at " << starts[at].transpose() << ")\n";
+              << " degrees within 0.5 mm (at " << turns.points[at].transpose() << ")\n";
 }
 
 TEST(Skin, NoRidgeWhereTheThumbIsClipped) {
@@ -957,7 +972,7 @@ TEST(Skin, NoRidgeWhereTheThumbIsClippedMyoHand) {
 // Every vertex of the mesh is checked since 2026-12-24 (session 28): every third one missed most
 // of the crease on MyoHand's middle finger's back where the index group's support begins, so the
 // test passed or failed by which vertices a change elsewhere happened to put there. Over every
-// vertex: 0 of 351 on the built-in hand (at most 21 degrees); on MyoHand 8 of 608 (at most 73,
+// vertex: 0 of 354 on the built-in hand (at most 21 degrees); on MyoHand 8 of 608 (at most 73,
 // at that crease, about (24, -360, 49.6) mm; docs/skin.md, Known limits).
 void expectNoCreaseAtTheMinimumThickness(const Rig& rig, size_t allowedOver30,
                                          double allowedLargest, const std::string& what) {
@@ -993,6 +1008,47 @@ TEST(Skin, NoCreaseAtTheMinimumThicknessMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
     expectNoCreaseAtTheMinimumThickness(myohandSkinRig(dir), 10, 80.0, "MyoHand");
+}
+
+// Where two fingers' skins and the palm's meet at the bottom of a web, the palm's group joins the
+// two digits' smooth union by a smooth union of 0.5 mm (kWebUnionBlendMm). With the plain union
+// the palm's surface crossed zero just before the digits' union did and left crevices. Over
+// every vertex of the rest pose's 1 mm mesh in a box over the fingers' bases (built-in: all four
+// webs, both sides; MyoHand: around the index-middle palmar fold), each moved onto the function,
+// the normal turned by more than 60 degrees within 0.5 mm at 28 of 10,983 (built-in, at most
+// 115) and 92 of 819 (MyoHand, at most 172, the fold); with the union at 12 and 63 (at most
+// 116, the slit at the built-in middle-ring web's back that it leaves, and 120).
+void expectWebBottomsWithoutCrevices(const Rig& rig, const Aabb& box, size_t allowedOver60,
+                                     double allowedLargest, const std::string& what) {
+    const SkinTurns turns = restSkinTurnsInBox(rig, box, 1);
+    ASSERT_GT(turns.points.size(), 200u) << what;
+    const size_t over60 = size_t(std::count_if(turns.turnDeg.begin(), turns.turnDeg.end(),
+                                               [](double t) { return t > 60.0; }));
+    const size_t at = turns.largest();
+    std::cout << what << ": over " << turns.points.size()
+              << " skin points at the web's bottom, the normal turns by more than 60 degrees "
+                 "within 0.5 mm at "
+              << over60 << " (at most " << turns.turnDeg[at] << " at "
+              << turns.points[at].transpose() << " mm)\n";
+    EXPECT_LE(over60, allowedOver60) << what;
+    EXPECT_LT(turns.turnDeg[at], allowedLargest) << what;
+}
+
+TEST(Skin, WebBottomsWithoutCrevices) {
+    if (test::sanitizedRun()) GTEST_SKIP() << "Release suite only (about 10^6 skin evaluations)";
+    Aabb box;
+    box.expand(Vec3(-12, -352, 5));
+    box.expand(Vec3(40, -336, 40));
+    expectWebBottomsWithoutCrevices(builtinRig(), box, 18, 125.0, "built-in");
+}
+
+TEST(Skin, WebBottomsWithoutCrevicesMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    Aabb box;
+    box.expand(Vec3(22, -340, 17));
+    box.expand(Vec3(34, -328, 29));
+    expectWebBottomsWithoutCrevices(myohandSkinRig(dir), box, 75, 140.0, "MyoHand");
 }
 
 // Where a digit's points end over the palm its skin fades onto the palm's instead of ending in

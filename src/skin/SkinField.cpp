@@ -65,6 +65,16 @@ constexpr double kDigitUnionBlendMm = 2.0;
 // skin stays continuous where a group's support begins. 2 mm gave MyoHand a handle at rest once
 // smoothed, and buried 18 of its 1,732 points (docs/skin.md, The function).
 constexpr double kMinThicknessBlendMm = 1.5;
+// Where two digits' skins and the palm's meet (the bottom of a web between two fingers), the
+// palm's group joins the two digits' smooth union by a smooth union of this radius (mm), scaled
+// by that pair's lift over its largest (kDigitUnionBlendMm / 4): full where the two digits' skins
+// cross, none where they are 2 mm apart, so not along a single finger's knuckle, where the
+// finger's points lie on the palm's surface too and any blend would lift the skin off them.
+// With the plain union the palm's surface crossed zero just before the digits' union did and
+// left a crevice (MyoHand's index-middle palmar fold, 172 degrees within 0.5 mm; a slit at the
+// bottom of the built-in middle-ring web's back). 1 and 2 mm made new creases where the lift
+// ends (docs/skin.md, The function).
+constexpr double kWebUnionBlendMm = 0.5;
 // In the palmar web between two fingers' bases the skin is one sheet, not two faces meeting at
 // the mid-surface: there a finger's proximal phalanx may pass the mid-surface to the next digit
 // by up to this much (mm). Clipped at the mid-surface, each finger's skin ended in a flat face
@@ -478,7 +488,7 @@ double SkinPrimitive::value(const Vec3& p) const {
     // groups' shares of their own weight (w / (w + eps)): a group whose weight has nearly faded
     // is its fallback, I - minThicknessMm, and lifted the skin in patches that ended where its
     // weight reached zero (a jump in the value: beads and seams along the fingers' backs).
-    double digitsValue = OrganField::kFarOutside;
+    double digitsValue = OrganField::kFarOutside, webValue = OrganField::kFarOutside;
     for (int g = 1; g < kGroups; ++g)
         if (b.weighted(g)) digitsValue = std::min(digitsValue, b.group[g]);
     for (int g = 1; g < kGroups; ++g) {
@@ -488,10 +498,21 @@ double SkinPrimitive::value(const Vec3& p) const {
             const double share = b.weightShare[g] * b.weightShare[h];
             const double plain = std::min(b.group[g], b.group[h]);
             const double lift = plain - smoothMinimum(b.group[g], b.group[h], kDigitUnionBlendMm);
-            digitsValue = std::min(digitsValue, plain - share * lift);
+            const double pair = plain - share * lift;
+            digitsValue = std::min(digitsValue, pair);
+            // Where two digits and the palm meet (a web's bottom), the palm joins the pair's
+            // union smoothly, in proportion to the pair's lift (none along a single knuckle).
+            if (b.weighted(0) && lift > 0) {
+                const double webShare =
+                    b.weightShare[0] * share * lift / (0.25 * kDigitUnionBlendMm);
+                const double meet = std::min(b.group[0], pair);
+                webValue = std::min(
+                    webValue,
+                    meet - webShare * (meet - smoothMinimum(b.group[0], pair, kWebUnionBlendMm)));
+            }
         }
     }
-    double v = b.weighted(0) ? std::min(b.group[0], digitsValue) : digitsValue;
+    double v = b.weighted(0) ? std::min({b.group[0], digitsValue, webValue}) : digitsValue;
     if (v >= OrganField::kFarOutside) v = thinnest;
     v = std::max(v, b.inner - maxReachMm_);
     return std::min(v, thinnest);

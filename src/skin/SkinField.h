@@ -136,7 +136,10 @@ double skinOneSidedness(const SkinRegionField::NeighbourMoments& moments, double
 ///                  over the digit groups whose weight reaches p, with the pair's lift L_gh =
 ///                  min(group_g, group_h) - smoothMinimum(group_g, group_h, 2 mm) >= 0 and
 ///                  u_g = W_g / (W_g + eps): a group whose weight fades lifts nothing
-///     value(p)   = min( max( min(group_0, digits), I - maxReachMm ), F )
+///     web(p)     = min_{g<h} m - u_0 (u_g u_h L_gh / 0.5 mm) (m - smoothMinimum(group_0, d_gh,
+///                  0.5 mm)), d_gh the pair's union, m = min(group_0, d_gh): the palm joins two
+///                  digits smoothly only where they meet (a web's bottom), not along a knuckle
+///     value(p)   = min( max( min(group_0, digits, web), I - maxReachMm ), F )
 ///
 /// with W_g f_g = sum over the group's regions r of w_r f_r, W_g = sum of w_r, F = I(p) -
 /// minThicknessMm, and c_g the group's SkinPassThrough, which moves the group's blend onto the
