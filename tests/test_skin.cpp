@@ -27,6 +27,7 @@
 #include <tbb/parallel_for.h>
 
 #include <iostream>
+#include <optional>
 #include <random>
 #include <set>
 
@@ -906,22 +907,26 @@ std::vector<Vec3> restSkinMeshVertices(const Rig& rig, size_t stride) {
 }
 
 // The skin's normal turn within 0.5 mm (largestNormalTurnDeg) at every stride-th vertex of the
-// rest pose's 1 mm skin mesh inside box, each vertex moved onto the function.
+// rest pose's 1 mm skin mesh, each vertex moved onto the function: the vertices inside `box`
+// (all when none is given), and of those, when maxOrganMm is given, the turn only where the moved
+// point lies within maxOrganMm of the internal structure (-1 elsewhere).
 struct SkinTurns {
-    std::vector<Vec3> points;
+    std::vector<Vec3> points; ///< on the skin
     std::vector<double> turnDeg;
     size_t largest() const {
         return size_t(std::max_element(turnDeg.begin(), turnDeg.end()) - turnDeg.begin());
     }
 };
-SkinTurns restSkinTurnsInBox(const Rig& rig, const Aabb& box, size_t stride) {
+SkinTurns restSkinTurns(const Rig& rig, size_t stride, const std::optional<Aabb>& box,
+                        const std::optional<double>& maxOrganMm = std::nullopt) {
     SkinTurns out;
     for (const Vec3& v : restSkinMeshVertices(rig, stride))
-        if (box.contains(v)) out.points.push_back(v);
+        if (!box || box->contains(v)) out.points.push_back(v);
     const PosedSkin rest = restSkin(rig);
-    out.turnDeg.resize(out.points.size());
+    out.turnDeg.assign(out.points.size(), -1.0);
     tbb::parallel_for(size_t(0), out.points.size(), [&](size_t i) {
         out.points[i] = ontoSkin(rest.skin, out.points[i]);
+        if (maxOrganMm && rest.internal->value(out.points[i]) > *maxOrganMm) return;
         out.turnDeg[i] = largestNormalTurnDeg(rest.skin, out.points[i], 0.5);
     });
     return out;
@@ -935,7 +940,7 @@ SkinTurns restSkinTurnsInBox(const Rig& rig, const Aabb& box, size_t stride) {
 // thenar's ulnar edge) and 93 on MyoHand (the dorsal first web space). With the clip's smooth
 // maximum (skinContactBlendMm, 1 mm) it turns by at most 38 and 35 degrees.
 void expectNoRidgeWhereTheThumbIsClipped(const Rig& rig, const Aabb& box, const std::string& what) {
-    const SkinTurns turns = restSkinTurnsInBox(rig, box, 2); // every other vertex: ~1 per mm^2
+    const SkinTurns turns = restSkinTurns(rig, 2, box); // every other vertex: ~1 per mm^2
     ASSERT_GT(turns.points.size(), 5000u) << what;
     const size_t at = turns.largest();
     const double largest = turns.turnDeg[at];
@@ -976,24 +981,16 @@ TEST(Skin, NoRidgeWhereTheThumbIsClippedMyoHand) {
 // at that crease, about (24, -360, 49.6) mm; docs/skin.md, Known limits).
 void expectNoCreaseAtTheMinimumThickness(const Rig& rig, size_t allowedOver30,
                                          double allowedLargest, const std::string& what) {
-    const std::vector<Vec3> starts = restSkinMeshVertices(rig, 1);
-    const PosedSkin rest = restSkin(rig);
-    std::vector<double> turn(starts.size(), -1.0);
-    std::vector<Vec3> onSkin(starts.size());
-    tbb::parallel_for(size_t(0), starts.size(), [&](size_t i) {
-        onSkin[i] = ontoSkin(rest.skin, starts[i]);
-        if (rest.internal->value(onSkin[i]) > rig.skin.minThicknessMm + 0.25) return;
-        turn[i] = largestNormalTurnDeg(rest.skin, onSkin[i], 0.5);
-    });
+    const SkinTurns turns = restSkinTurns(rig, 1, std::nullopt, rig.skin.minThicknessMm + 0.25);
     size_t near = 0, over30 = 0;
-    for (double t : turn)
+    for (double t : turns.turnDeg)
         near += t >= 0, over30 += t > 30.0;
-    const size_t worst = size_t(std::max_element(turn.begin(), turn.end()) - turn.begin());
-    const double largest = turn[worst];
+    const size_t worst = turns.largest();
+    const double largest = turns.turnDeg[worst];
     std::cout << what << ": of " << near
               << " skin points within 1.25 mm of the organs, the normal turns by more than 30 "
                  "degrees within 0.5 mm at "
-              << over30 << " (at most " << largest << " at " << onSkin[worst].transpose()
+              << over30 << " (at most " << largest << " at " << turns.points[worst].transpose()
               << " mm)\n";
     EXPECT_LE(over30, allowedOver30) << what;
     EXPECT_LT(largest, allowedLargest) << what;
@@ -1020,7 +1017,7 @@ TEST(Skin, NoCreaseAtTheMinimumThicknessMyoHand) {
 // 116, the slit at the built-in middle-ring web's back that it leaves, and 120).
 void expectWebBottomsWithoutCrevices(const Rig& rig, const Aabb& box, size_t allowedOver60,
                                      double allowedLargest, const std::string& what) {
-    const SkinTurns turns = restSkinTurnsInBox(rig, box, 1);
+    const SkinTurns turns = restSkinTurns(rig, 1, box);
     ASSERT_GT(turns.points.size(), 200u) << what;
     const size_t over60 = size_t(std::count_if(turns.turnDeg.begin(), turns.turnDeg.end(),
                                                [](double t) { return t > 60.0; }));
