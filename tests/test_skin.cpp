@@ -602,8 +602,10 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
     // pushed out by at most 1.5 mm, not beside another digit), and the palm's group also dips
     // under the digits' points it covers near the knuckles; what is left is inside the skin,
     // where the blend bridges a groove or the digits' smooth union lies over a point (docs/skin.md,
-    // known limits). On the skin within half a voxel (2026-12-24): 99.6 % built-in, 99.2 %
-    // MyoHand, none outside it (99.8 % and 99.5 % before the minimum thickness was met by a
+    // known limits). On the skin within half a voxel (2026-12-24, session 29): 99.5 % built-in,
+    // 99.1 % MyoHand, none outside it (99.6 % and 99.2 % before the minimum layer was made of
+    // the organs' smooth union, the correction measured after it; 99.8 % and 99.5 % before the
+    // minimum thickness was met by a
     // smooth minimum; 99.6 % and 99.2 % before the palm's regions fitted each other's
     // points 2 R inward; 99.5 % built-in before the digits' edge fade); 99.2 % and 98.8 %
     // before the palm's dip and the outward cap,
@@ -978,7 +980,8 @@ TEST(Skin, NoRidgeWhereTheThumbIsClippedMyoHand) {
 // of the crease on MyoHand's middle finger's back where the index group's support begins, so the
 // test passed or failed by which vertices a change elsewhere happened to put there. Over every
 // vertex: 0 of 354 on the built-in hand (at most 21 degrees); on MyoHand 8 of 608 (at most 73,
-// at that crease, about (24, -360, 49.6) mm; docs/skin.md, Known limits).
+// at that crease, about (24, -360, 49.6) mm; docs/skin.md, Known limits). Since the minimum
+// layer holds soft tissue (session 29): 0 of 431 (at most 23) and 10 of 643 (at most 74).
 void expectNoCreaseAtTheMinimumThickness(const Rig& rig, size_t allowedOver30,
                                          double allowedLargest, const std::string& what) {
     const SkinTurns turns = restSkinTurns(rig, 1, std::nullopt, rig.skin.minThicknessMm + 0.25);
@@ -1004,7 +1007,40 @@ TEST(Skin, NoCreaseAtTheMinimumThickness) {
 TEST(Skin, NoCreaseAtTheMinimumThicknessMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
-    expectNoCreaseAtTheMinimumThickness(myohandSkinRig(dir), 10, 80.0, "MyoHand");
+    expectNoCreaseAtTheMinimumThickness(myohandSkinRig(dir), 14, 80.0, "MyoHand");
+}
+
+// The minimum layer is the organs joined by a smooth union (kSoftTissueBlendMm, 1.5 mm: soft
+// tissue filling the valley where a tendon meets a bone), so the skin has no sharp-edged groove
+// where it meets the layer or is formed by it. Over the rest skin's vertices within 3 mm of the
+// organs (every third of the 1 mm mesh, each moved onto the function), the share where the
+// normal turns by more than 20 degrees within 0.5 mm (2026-12-24, session 29): with the plain
+// minimum 1.79 % on the built-in hand and 1.83 % on MyoHand (540 of 30,120 and 909 of 49,615);
+// with the smooth union 0.78 % and 1.22 % (234 of 30,161 and 607 of 49,765).
+void expectSoftTissueInTheMinimumLayer(const Rig& rig, double allowedShareOver20,
+                                       const std::string& what) {
+    const SkinTurns turns = restSkinTurns(rig, 3, std::nullopt, 3.0);
+    size_t near = 0, over20 = 0;
+    for (double t : turns.turnDeg)
+        near += t >= 0, over20 += t > 20.0;
+    ASSERT_GT(near, 5000u) << what;
+    const double share = double(over20) / double(near);
+    std::cout << what << ": of " << near
+              << " skin points within 3 mm of the organs, the normal turns by more than 20 "
+                 "degrees within 0.5 mm at "
+              << over20 << " (" << 100.0 * share << " %)\n";
+    EXPECT_LE(share, allowedShareOver20) << what;
+}
+
+TEST(Skin, SoftTissueInTheMinimumLayer) {
+    if (test::sanitizedRun()) GTEST_SKIP() << "Release suite only (about 10^6 skin evaluations)";
+    expectSoftTissueInTheMinimumLayer(builtinRig(), 0.012, "built-in");
+}
+
+TEST(Skin, SoftTissueInTheMinimumLayerMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    expectSoftTissueInTheMinimumLayer(myohandSkinRig(dir), 0.015, "MyoHand");
 }
 
 // Where two fingers' skins and the palm's meet at the bottom of a web, the palm's group joins the

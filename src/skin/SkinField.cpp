@@ -65,6 +65,14 @@ constexpr double kDigitUnionBlendMm = 2.0;
 // skin stays continuous where a group's support begins. 2 mm gave MyoHand a handle at rest once
 // smoothed, and buried 18 of its 1,732 points (docs/skin.md, The function).
 constexpr double kMinThicknessBlendMm = 1.5;
+// The minimum layer the groups meet is the internal structure moved out by minThicknessMm, with
+// its organs (the bones' minimum, then the tendons, then the muscles) joined by a smooth union of
+// this radius (mm): soft tissue that fills the valley where a tendon meets a bone or a muscle,
+// which the plain minimum leaves as a sharp-edged groove in the layer, and so in the skin wherever
+// the layer forms it or the fits meet it (beside the extensor tendons, at the knuckles, in the
+// webs). The layer lies at most 0.375 mm per join outside the plain one; the skin's last clamp is
+// still the plain minimum thickness. 2 mm buried more points (docs/skin.md, The function).
+constexpr double kSoftTissueBlendMm = 1.5;
 // Where two digits' skins and the palm's meet (the bottom of a web between two fingers), the
 // palm's group joins the two digits' smooth union by a smooth union of this radius (mm), scaled
 // by that pair's lift over its largest (kDigitUnionBlendMm / 4): full where the two digits' skins
@@ -407,9 +415,14 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
         d = std::min(d, v);
     });
     Blend b;
-    b.inner = *std::min_element(std::begin(digitBone), std::end(digitBone));
-    for (size_t o = 1; o < organs.size(); ++o)
-        b.inner = std::min(b.inner, organs[o].valueBelow(p, b.inner));
+    const double bonesValue = *std::min_element(std::begin(digitBone), std::end(digitBone));
+    b.inner = b.softInner = bonesValue;
+    for (size_t o = 1; o < organs.size(); ++o) {
+        // Exact below the bones' value + the radius: no organ farther can change either union.
+        const double v = organs[o].valueBelow(p, bonesValue + kSoftTissueBlendMm);
+        b.inner = std::min(b.inner, v);
+        b.softInner = smoothMinimum(b.softInner, v, kSoftTissueBlendMm);
+    }
     // Far from every organ: outside, whatever the regions say.
     if (b.inner - maxReachMm_ > 0) return b;
     // digitContactValue for digit c: half the difference to the nearest other digit's bones.
@@ -445,13 +458,22 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
     return b;
 }
 
+double SkinPrimitive::Blend::meetMinimumThickness(int g, double value,
+                                                  double minThicknessMm) const {
+    const double layer = softInner - minThicknessMm;
+    const double plain = std::min(value, layer);
+    const double lift = plain - smoothMinimum(value, layer, kMinThicknessBlendMm);
+    return plain - weightShare[g] * lift;
+}
+
 std::array<double, SkinPrimitive::kGroups> SkinPrimitive::groupValues(const Vec3& p) const {
     const Blend b = blend(p);
     std::array<double, kGroups> values;
-    for (int g = 0; g < kGroups; ++g)
-        values[size_t(g)] = b.weighted(g)
-                                ? b.group[g] - b.weightShare[g] * passThrough_[size_t(g)].value(p)
-                                : OrganField::kFarOutside;
+    for (int g = 0; g < kGroups; ++g) {
+        const double own = b.group[g] - b.weightShare[g] * passThrough_[size_t(g)].value(p);
+        values[size_t(g)] = b.weighted(g) ? b.meetMinimumThickness(g, own, minThicknessMm_)
+                                          : OrganField::kFarOutside;
+    }
     return values;
 }
 
@@ -475,14 +497,9 @@ double SkinPrimitive::value(const Vec3& p) const {
             b.group[g] +=
                 pull * above * (1.0 - smoothStep((above - kEdgeFadeFullMm) / kEdgeFadeSpanMm));
         }
-    // Each group meets the minimum thickness smoothly (kMinThicknessBlendMm).
-    const double thinnest = b.inner - minThicknessMm_;
-    for (int g = 0; g < kGroups; ++g) {
-        if (!b.weighted(g)) continue;
-        const double plain = std::min(b.group[g], thinnest);
-        const double lift = plain - smoothMinimum(b.group[g], thinnest, kMinThicknessBlendMm);
-        b.group[g] = plain - b.weightShare[g] * lift;
-    }
+    // Each group meets the minimum layer smoothly (kMinThicknessBlendMm, kSoftTissueBlendMm).
+    for (int g = 0; g < kGroups; ++g)
+        if (b.weighted(g)) b.group[g] = b.meetMinimumThickness(g, b.group[g], minThicknessMm_);
     // The digits' groups are joined by a smooth union, the palm by a plain one. The smooth
     // union is the plain minimum lowered by each pair's smooth-minimum lift, scaled by both
     // groups' shares of their own weight (w / (w + eps)): a group whose weight has nearly faded
@@ -513,9 +530,9 @@ double SkinPrimitive::value(const Vec3& p) const {
         }
     }
     double v = b.weighted(0) ? std::min({b.group[0], digitsValue, webValue}) : digitsValue;
-    if (v >= OrganField::kFarOutside) v = thinnest;
+    if (v >= OrganField::kFarOutside) v = b.softInner - minThicknessMm_;
     v = std::max(v, b.inner - maxReachMm_);
-    return std::min(v, thinnest);
+    return std::min(v, b.inner - minThicknessMm_);
 }
 
 bool SkinPrimitive::appendChangedBounds(const FieldPrimitive& earlierPrimitive,

@@ -130,8 +130,10 @@ double skinOneSidedness(const SkinRegionField::NeighbourMoments& moments, double
 ///
 ///     group_g(p) = (W_g f_g + eps F) / (W_g + eps) - W_g / (W_g + eps) c_g(p)
 ///     digit g:   group_g += e_g s(a) a,  a = group_0 - group_g > 0
-///     every g:   group_g  = min(group_g, F) - u_g (min(group_g, F) - smoothMinimum(group_g, F,
-///                           1.5 mm)): the minimum thickness met without a crease
+///     every g:   group_g  = min(group_g, S) - u_g (min(group_g, S) - smoothMinimum(group_g, S,
+///                           1.5 mm)): the minimum thickness met without a crease, S the minimum
+///                           layer: the organs joined by smooth unions (1.5 mm; bones, then
+///                           tendons, then muscles: soft tissue in their valleys) - minThicknessMm
 ///     digits(p)  = min( min_g group_g,  min_{g<h} min(group_g, group_h) - u_g u_h L_gh )
 ///                  over the digit groups whose weight reaches p, with the pair's lift L_gh =
 ///                  min(group_g, group_h) - smoothMinimum(group_g, group_h, 2 mm) >= 0 and
@@ -167,9 +169,9 @@ class SkinPrimitive : public FieldPrimitive {
     bool appendChangedBounds(const FieldPrimitive& earlier, std::vector<Aabb>& out) const override;
     /// Blend groups: 0 the palm, 1-5 the digits.
     static constexpr int kGroups = 6;
-    /// Every group's blended value at p (world mm), its correction subtracted, before the
-    /// digits' edge fade (which is 1 at their own points); kFarOutside for a group none of whose
-    /// regions weighs p.
+    /// Every group's blended value at p (world mm), its correction subtracted and the minimum
+    /// layer met, before the digits' edge fade (which is 1 at their own points) and the union;
+    /// kFarOutside for a group none of whose regions weighs p.
     std::array<double, kGroups> groupValues(const Vec3& pWorld) const;
     /// The correction subtracted from group `group`'s blend before the union (SkinPassThrough):
     /// made from groupValues at the group's control points, so set it after construction.
@@ -187,10 +189,14 @@ class SkinPrimitive : public FieldPrimitive {
   private:
     struct Blend {
         double inner = 0;            ///< the internal structure's value
+        double softInner = 0;        ///< its organs joined smoothly (kSoftTissueBlendMm): <= inner
         double group[kGroups] = {};  ///< each group's blend, uncorrected
         double weight[kGroups] = {}; ///< each group's weight sum
         bool weighted(int g) const { return weight[g] > 0; }
         double weightShare[kGroups] = {}; ///< w / (w + eps): the share against the fallback
+        /// Group g's value meeting the minimum layer (softInner - minThicknessMm) by a smooth
+        /// minimum scaled by the group's share.
+        double meetMinimumThickness(int g, double value, double minThicknessMm) const;
     };
     Blend blend(const Vec3& pWorld) const;
 
