@@ -605,10 +605,9 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what) {
     // known limits). On the skin within half a voxel (2026-12-24, session 29): 99.5 % built-in,
     // 99.1 % MyoHand, none outside it (99.6 % and 99.2 % before the minimum layer was made of
     // the organs' smooth union, the correction measured after it; 99.8 % and 99.5 % before the
-    // minimum thickness was met by a
-    // smooth minimum; 99.6 % and 99.2 % before the palm's regions fitted each other's
-    // points 2 R inward; 99.5 % built-in before the digits' edge fade); 99.2 % and 98.8 %
-    // before the palm's dip and the outward cap,
+    // minimum thickness was met by a smooth minimum; 99.6 % and 99.2 % before the palm's
+    // regions fitted each other's points 2 R inward; 99.5 % built-in before the digits' edge
+    // fade); 99.2 % and 98.8 % before the palm's dip and the outward cap,
     // 98.2 % and 99.0 % before the thumb's metacarpal regions were clipped at the mid-surface,
     // 96.2 % and 95.8 % before the correction; 71 % and 55 % with no cap on the fits' smoothing.
     EXPECT_LE(double(offThickness), 0.05 * double(checked))
