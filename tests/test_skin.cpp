@@ -917,6 +917,12 @@ struct SkinTurns {
     size_t largest() const {
         return size_t(std::max_element(turnDeg.begin(), turnDeg.end()) - turnDeg.begin());
     }
+    /// How many turns exceed deg (a negative deg counts the points measured).
+    size_t over(double deg) const {
+        return size_t(
+            std::count_if(turnDeg.begin(), turnDeg.end(), [&](double t) { return t > deg; }));
+    }
+    size_t measured() const { return over(-0.5); }
 };
 SkinTurns restSkinTurns(const Rig& rig, size_t stride, const std::optional<Aabb>& box,
                         const std::optional<double>& maxOrganMm = std::nullopt) {
@@ -984,9 +990,7 @@ TEST(Skin, NoRidgeWhereTheThumbIsClippedMyoHand) {
 void expectNoCreaseAtTheMinimumThickness(const Rig& rig, size_t allowedOver30,
                                          double allowedLargest, const std::string& what) {
     const SkinTurns turns = restSkinTurns(rig, 1, std::nullopt, rig.skin.minThicknessMm + 0.25);
-    size_t near = 0, over30 = 0;
-    for (double t : turns.turnDeg)
-        near += t >= 0, over30 += t > 30.0;
+    const size_t near = turns.measured(), over30 = turns.over(30.0);
     const size_t worst = turns.largest();
     const double largest = turns.turnDeg[worst];
     std::cout << what << ": of " << near
@@ -1019,9 +1023,7 @@ TEST(Skin, NoCreaseAtTheMinimumThicknessMyoHand) {
 void expectSoftTissueInTheMinimumLayer(const Rig& rig, double allowedShareOver20,
                                        const std::string& what) {
     const SkinTurns turns = restSkinTurns(rig, 3, std::nullopt, 3.0);
-    size_t near = 0, over20 = 0;
-    for (double t : turns.turnDeg)
-        near += t >= 0, over20 += t > 20.0;
+    const size_t near = turns.measured(), over20 = turns.over(20.0);
     ASSERT_GT(near, 5000u) << what;
     const double share = double(over20) / double(near);
     std::cout << what << ": of " << near
@@ -1054,8 +1056,7 @@ void expectWebBottomsWithoutCrevices(const Rig& rig, const Aabb& box, size_t all
                                      double allowedLargest, const std::string& what) {
     const SkinTurns turns = restSkinTurns(rig, 1, box);
     ASSERT_GT(turns.points.size(), 200u) << what;
-    const size_t over60 = size_t(std::count_if(turns.turnDeg.begin(), turns.turnDeg.end(),
-                                               [](double t) { return t > 60.0; }));
+    const size_t over60 = turns.over(60.0);
     const size_t at = turns.largest();
     std::cout << what << ": over " << turns.points.size()
               << " skin points at the web's bottom, the normal turns by more than 60 degrees "

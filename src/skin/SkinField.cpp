@@ -416,13 +416,15 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
     });
     Blend b;
     const double bonesValue = *std::min_element(std::begin(digitBone), std::end(digitBone));
-    b.inner = b.softInner = bonesValue;
+    b.inner = bonesValue;
+    double softInner = bonesValue;
     for (size_t o = 1; o < organs.size(); ++o) {
         // Exact below the bones' value + the radius: no organ farther can change either union.
         const double v = organs[o].valueBelow(p, bonesValue + kSoftTissueBlendMm);
         b.inner = std::min(b.inner, v);
-        b.softInner = smoothMinimum(b.softInner, v, kSoftTissueBlendMm);
+        softInner = smoothMinimum(softInner, v, kSoftTissueBlendMm);
     }
+    b.minLayer = softInner - minThicknessMm_;
     // Far from every organ: outside, whatever the regions say.
     if (b.inner - maxReachMm_ > 0) return b;
     // digitContactValue for digit c: half the difference to the nearest other digit's bones.
@@ -458,11 +460,9 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
     return b;
 }
 
-double SkinPrimitive::Blend::meetMinimumThickness(int g, double value,
-                                                  double minThicknessMm) const {
-    const double layer = softInner - minThicknessMm;
-    const double plain = std::min(value, layer);
-    const double lift = plain - smoothMinimum(value, layer, kMinThicknessBlendMm);
+double SkinPrimitive::Blend::meetMinimumThickness(int g, double value) const {
+    const double plain = std::min(value, minLayer);
+    const double lift = plain - smoothMinimum(value, minLayer, kMinThicknessBlendMm);
     return plain - weightShare[g] * lift;
 }
 
@@ -470,9 +470,10 @@ std::array<double, SkinPrimitive::kGroups> SkinPrimitive::groupValues(const Vec3
     const Blend b = blend(p);
     std::array<double, kGroups> values;
     for (int g = 0; g < kGroups; ++g) {
+        values[size_t(g)] = OrganField::kFarOutside;
+        if (!b.weighted(g)) continue;
         const double own = b.group[g] - b.weightShare[g] * passThrough_[size_t(g)].value(p);
-        values[size_t(g)] = b.weighted(g) ? b.meetMinimumThickness(g, own, minThicknessMm_)
-                                          : OrganField::kFarOutside;
+        values[size_t(g)] = b.meetMinimumThickness(g, own);
     }
     return values;
 }
@@ -499,7 +500,7 @@ double SkinPrimitive::value(const Vec3& p) const {
         }
     // Each group meets the minimum layer smoothly (kMinThicknessBlendMm, kSoftTissueBlendMm).
     for (int g = 0; g < kGroups; ++g)
-        if (b.weighted(g)) b.group[g] = b.meetMinimumThickness(g, b.group[g], minThicknessMm_);
+        if (b.weighted(g)) b.group[g] = b.meetMinimumThickness(g, b.group[g]);
     // The digits' groups are joined by a smooth union, the palm by a plain one. The smooth
     // union is the plain minimum lowered by each pair's smooth-minimum lift, scaled by both
     // groups' shares of their own weight (w / (w + eps)): a group whose weight has nearly faded
@@ -530,7 +531,7 @@ double SkinPrimitive::value(const Vec3& p) const {
         }
     }
     double v = b.weighted(0) ? std::min({b.group[0], digitsValue, webValue}) : digitsValue;
-    if (v >= OrganField::kFarOutside) v = b.softInner - minThicknessMm_;
+    if (v >= OrganField::kFarOutside) v = b.minLayer;
     v = std::max(v, b.inner - maxReachMm_);
     return std::min(v, b.inner - minThicknessMm_);
 }

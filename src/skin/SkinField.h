@@ -188,15 +188,16 @@ class SkinPrimitive : public FieldPrimitive {
 
   private:
     struct Blend {
-        double inner = 0;            ///< the internal structure's value
-        double softInner = 0;        ///< its organs joined smoothly (kSoftTissueBlendMm): <= inner
+        double inner = 0; ///< the internal structure's value
+        /// The minimum layer: the organs joined smoothly (kSoftTissueBlendMm), moved out by
+        /// minThicknessMm; <= inner - minThicknessMm.
+        double minLayer = 0;
         double group[kGroups] = {};  ///< each group's blend, uncorrected
         double weight[kGroups] = {}; ///< each group's weight sum
         bool weighted(int g) const { return weight[g] > 0; }
         double weightShare[kGroups] = {}; ///< w / (w + eps): the share against the fallback
-        /// Group g's value meeting the minimum layer (softInner - minThicknessMm) by a smooth
-        /// minimum scaled by the group's share.
-        double meetMinimumThickness(int g, double value, double minThicknessMm) const;
+        /// Group g's value meeting minLayer by a smooth minimum scaled by the group's share.
+        double meetMinimumThickness(int g, double value) const;
     };
     Blend blend(const Vec3& pWorld) const;
 
