@@ -2,6 +2,7 @@
 
 #include "core/Error.h"
 #include "volume/LevelSetPieces.h"
+#include "volume/ThinTunnels.h"
 #include "volume/VoxelCube.h"
 
 #include <openvdb/tools/Diagnostics.h>
@@ -366,6 +367,8 @@ void trimLevelSetBand(openvdb::FloatGrid& grid, int halfWidthVoxels) {
     openvdb::tools::pruneLevelSet(grid.tree());
 }
 
+double thinTunnelValueMm(double voxelSizeMm) { return std::max(0.5, 0.5 * voxelSizeMm); }
+
 openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
                                          const std::vector<Vec3>& seedPointsMm,
                                          const std::string& gridName,
@@ -403,6 +406,8 @@ openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
     }
     if (options.renormalize && grid->activeVoxelCount() > 0)
         renormalize(*grid, options.halfWidthVoxels);
+    // After the renormalisation, which could open a channel again by moving a value across zero.
+    if (field.onePiece()) closeThinTunnels(*grid, thinTunnelValueMm(h), &stats.thinTunnels);
     stats.activeVoxels = size_t(grid->activeVoxelCount());
     if (statsOut) *statsOut = stats;
     return grid;

@@ -5,6 +5,7 @@
 /// function in parallel wave by wave, and never over a dense box.
 
 #include "field/Field.h"
+#include "volume/ThinTunnels.h"
 
 #include <openvdb/openvdb.h>
 
@@ -35,10 +36,17 @@ struct NarrowBandStats {
     size_t reusedEvaluations = 0; ///< voxels whose value was copied from options.reuse instead
     size_t activeVoxels = 0;      ///< voxels in the final band
     size_t waves = 0;             ///< flood iterations
+    ThinTunnelStats thinTunnels;  ///< field.onePiece(): the tunnels closed (closeThinTunnels)
     /// With options.keepEvaluated: every voxel the flood evaluated (or copied), with the
     /// function's raw value (index space of the level set), for the next frame's reuse.
     openvdb::FloatGrid::Ptr evaluated;
 };
+
+/// @brief The value (mm) below which outside voxels may close a tunnel through a one-piece
+/// organ's inside (closeThinTunnels): half a millimetre, or half a voxel on coarser grids, so
+/// channels up to about 1 mm (a voxel) wide, whose sampled surface is a hole or not depending on
+/// where the lattice points fall.
+double thinTunnelValueMm(double voxelSizeMm);
 
 /// @brief Level set (GRID_LEVEL_SET, negative inside, distances in mm, world = index * voxel
 /// size, background = halfWidth * voxel) of `field`, named `gridName`. Every connected piece of
@@ -48,7 +56,8 @@ struct NarrowBandStats {
 /// Every voxel next to the band (diagonals included) holds the function's own sign, and where
 /// the function is too steep for a voxel to fall inside the band (two neighbours with opposite
 /// signs, both beyond it) both join the band: the sign changes only next to active voxels, so
-/// marching tetrahedra gives a closed mesh. field.onePiece(): keepLargestPiece afterwards.
+/// marching tetrahedra gives a closed mesh. field.onePiece(): keepLargestPiece afterwards, and
+/// after the renormalisation closeThinTunnels (thinTunnelValueMm).
 /// Multithreaded with TBB; the result does not depend on the thread count.
 openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
                                          const std::vector<Vec3>& seedPointsMm,
