@@ -5,7 +5,6 @@
 #include "volume/NarrowBandSampler.h"
 #include "volume/ThinTunnels.h"
 
-
 #include <cmath>
 
 using namespace handvdb;
@@ -116,8 +115,9 @@ TEST(ThinTunnels, FillsASubVoxelCavity) {
 
 // A sphere has no tunnel: nothing moves.
 TEST(ThinTunnels, LeavesASphereAlone) {
-    auto grid = sampledLevelSet([](const Vec3& p) { return (p - Vec3(0.1, 0.2, 0.3)).norm() - 5.0; },
-                                Aabb{Vec3(-6, -6, -6), Vec3(6, 6, 6)}, kVoxel);
+    auto grid =
+        sampledLevelSet([](const Vec3& p) { return (p - Vec3(0.1, 0.2, 0.3)).norm() - 5.0; },
+                        Aabb{Vec3(-6, -6, -6), Vec3(6, 6, 6)}, kVoxel);
     const auto before = grid->deepCopy();
     ThinTunnelStats stats;
     closeThinTunnels(*grid, kMaxValue, &stats);

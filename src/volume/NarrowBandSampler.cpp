@@ -367,7 +367,9 @@ void trimLevelSetBand(openvdb::FloatGrid& grid, int halfWidthVoxels) {
     openvdb::tools::pruneLevelSet(grid.tree());
 }
 
-double thinTunnelValueMm(double voxelSizeMm) { return std::max(0.5, 0.5 * voxelSizeMm); }
+double thinTunnelValueMm(double voxelSizeMm) {
+    return std::max(0.5, 0.5 * voxelSizeMm);
+}
 
 openvdb::FloatGrid::Ptr sampleNarrowBand(const OrganField& field,
                                          const std::vector<Vec3>& seedPointsMm,
