@@ -125,11 +125,12 @@ long long expectOneClosedSkin(const openvdb::FloatGrid& skin, const std::string&
 // elsewhere. DefaultAnatomy.OrganSurfacesDoNotDependOnTheSamplingMargin guards against it.)
 // Returns the skin mesh's Euler characteristic.
 long long expectEnclosed(const Rig& rig, const Pose& pose, const std::string& what,
-                         double skinSmoothingMm = 0.0) {
+                         double skinSmoothingMm = 0.0, size_t* smoothingCoverVoxels = nullptr) {
     FrameOptions options;
     options.voxelSizeMm = 1.0;
     options.skinSmoothingMm = skinSmoothingMm;
     const FrameResult frame = sampleFrame(rig, pose, options);
+    if (smoothingCoverVoxels) *smoothingCoverVoxels = frame.skinSmoothing.coverVoxels;
     size_t inside = 0;
     const size_t outside = organVoxelsOutsideSkin(frame, &inside);
     // The function encloses every organ by construction (min with I - 1 mm), and the grid keeps
@@ -512,8 +513,14 @@ TEST(Skin, EnclosesEveryOrganInRandomPosesMyoHand) {
 // same volume (ripples and steps add area).
 void expectSmoothedSkin(const Rig& rig, const std::string& what) {
     const double sigmaMm = 2.0;
-    EXPECT_EQ(expectEnclosed(rig, restPose(rig), what + " rest, smoothed", sigmaMm), 2);
-    expectEnclosed(rig, animationPose(rig, "fist", -1), what + " fist, smoothed", sigmaMm);
+    size_t restCover = 0, fistCover = 0;
+    EXPECT_EQ(expectEnclosed(rig, restPose(rig), what + " rest, smoothed", sigmaMm, &restCover), 2);
+    expectEnclosed(rig, animationPose(rig, "fist", -1), what + " fist, smoothed", sigmaMm,
+                   &fistCover);
+    // The smoothing lowered bumps over some organ, which the cover lifted back (the curled
+    // fingers' knuckles; at rest the skin over the tendons' crests is thick enough, since the
+    // candidates stand on the crests).
+    EXPECT_GT(restCover + fistCover, 0u) << what;
     FrameOptions options;
     options.voxelSizeMm = 1.0;
     const FrameResult plain = sampleFrame(rig, restPose(rig), options);
@@ -521,16 +528,15 @@ void expectSmoothedSkin(const Rig& rig, const std::string& what) {
     const FrameResult smoothed = sampleFrame(rig, restPose(rig), options);
     EXPECT_EQ(plain.skinSmoothing.boxHalfWidthVoxels, 0);
     EXPECT_EQ(smoothed.skinSmoothing.boxHalfWidthVoxels, 1); // sigma 1.63 mm at 1 mm voxels
-    EXPECT_GT(smoothed.skinSmoothing.coverVoxels, 0u);       // it lowered bumps over some organ
     openvdb::tools::LevelSetMeasure<openvdb::FloatGrid> before(*gridNamed(plain, "skin"));
     openvdb::tools::LevelSetMeasure<openvdb::FloatGrid> after(*gridNamed(smoothed, "skin"));
     const double areaRatio = after.area() / before.area();
     const double volumeRatio = after.volume() / before.volume();
     EXPECT_LT(areaRatio, 0.985) << what;
     EXPECT_NEAR(volumeRatio, 1.0, 0.03) << what;
-    std::printf("%s: smoothed skin's area x %.4f, volume x %.4f, %zu voxels lowered to cover "
-                "the organs\n",
-                what.c_str(), areaRatio, volumeRatio, smoothed.skinSmoothing.coverVoxels);
+    std::printf("%s: smoothed skin's area x %.4f, volume x %.4f, %zu / %zu voxels (rest / "
+                "fist) lowered to cover the organs\n",
+                what.c_str(), areaRatio, volumeRatio, restCover, fistCover);
 }
 
 TEST(Skin, SmoothedSkinStillEnclosesEveryOrgan) {
@@ -1132,7 +1138,9 @@ TEST(Skin, SpansWideGroovesWithoutSlitsMyoHand) {
     // The web's lines run across its dorsal face, heights along the face's normal.
     const Vec3 webNormal = Vec3(0.666, 0, 0.747).normalized();
     std::vector<Vec3> webStarts;
-    for (double y = -290; y <= -285; y += 1)
+    // From 1 mm proximal of the free edge (y = -290 mm since the candidates stand on crests,
+    // session 31; before, the lines started at -290 and their lowest height was 3.45 mm).
+    for (double y = -289; y <= -284; y += 1)
         webStarts.push_back(Vec3(42.9, y, 12.9));
     const HeightProfile web =
         heightProfile(skin, webStarts, Vec3(-0.227, 0, 0.974).normalized(), 8, webNormal);

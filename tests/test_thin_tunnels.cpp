@@ -2,6 +2,7 @@
 #include "TestUtil.h"
 
 #include "polygonize/MarchingTetrahedra.h"
+#include "volume/LevelSetPieces.h"
 #include "volume/NarrowBandSampler.h"
 #include "volume/ThinTunnels.h"
 
@@ -52,10 +53,14 @@ TEST(ThinTunnels, ClosesAPinholeThroughATorus) {
     EXPECT_EQ(after.components, 1u);
     EXPECT_EQ(after.boundaryEdges, 0u);
     EXPECT_EQ(after.nonManifoldEdges, 0u);
+    EXPECT_EQ(insidePieces(*grid).size(), 1u); // face neighbours: no voxel joined by an edge only
     EXPECT_GE(stats.tunnels, 1u);
     const std::vector<openvdb::Coord> changed = changedVoxels(*grid, *before);
     EXPECT_EQ(changed.size(), stats.voxelsMoved);
     EXPECT_GE(changed.size(), 1u);
+    EXPECT_LE(changed.size(), 20u); // the membrane across the hole and its neighbours (7)
+    std::cout << "pinhole torus: " << stats.candidates << " candidates, " << stats.tunnels
+              << " tunnel voxels, " << stats.voxelsMoved << " voxels moved\n";
     for (const openvdb::Coord& c : changed) {
         EXPECT_LE(std::hypot(c.x(), c.y()) * kVoxel, 2.0) << c;
         EXPECT_LT(grid->tree().getValue(c), 0.0f);

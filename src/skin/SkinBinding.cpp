@@ -10,6 +10,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <unordered_map>
 
@@ -23,6 +24,9 @@ namespace {
 // metacarpals left their neighbours' backs 1-6 mm under the skin (2 R: points off the skin at
 // rest 5 / 14 -> 3 / 8, a frame at 1 mm about 2 % slower; docs/skin.md, Control points).
 constexpr double kPalmOverlapInwardReach = 2.0;
+// Candidates are scored by how far they stand out of the internal structure's surface within
+// this radius (mm): about a tendon's width and its sides.
+constexpr double kCrestRadiusMm = 3.0;
 
 // Integer cell of p in a grid of cellMm, packed into one key.
 int64_t cellKey(const Vec3& p, double cellMm) {
@@ -56,6 +60,37 @@ std::vector<size_t> poissonDisk(const std::vector<Vec3>& points, double spacingM
     return taken;
 }
 
+// How far each vertex stands out of the surface around it (mm): its offset from the mean of the
+// vertices within radiusMm, along the internal structure's outward normal there. Positive on a
+// crest (a tendon's ridge on a bone), negative in a groove, about 0 on flat or evenly curved
+// surface.
+std::vector<double> crestScores(const std::vector<Vec3>& vertices, const InternalField& internal,
+                                double radiusMm) {
+    std::unordered_map<int64_t, std::vector<size_t>> cells;
+    for (size_t i = 0; i < vertices.size(); ++i)
+        cells[cellKey(vertices[i], radiusMm)].push_back(i);
+    std::vector<double> scores(vertices.size(), 0.0);
+    tbb::parallel_for(size_t(0), vertices.size(), [&](size_t i) {
+        const Vec3& p = vertices[i];
+        Vec3 gradient;
+        internal.valueAndGradient(p, gradient);
+        if (gradient.squaredNorm() < 1e-12) return;
+        Vec3 sum = Vec3::Zero();
+        double count = 0;
+        for (int dx = -1; dx <= 1; ++dx)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dz = -1; dz <= 1; ++dz) {
+                    auto it = cells.find(cellKey(p + radiusMm * Vec3(dx, dy, dz), radiusMm));
+                    if (it == cells.end()) continue;
+                    for (size_t j : it->second)
+                        if ((vertices[j] - p).squaredNorm() < radiusMm * radiusMm)
+                            sum += vertices[j], count += 1;
+                }
+        scores[i] = gradient.normalized().dot(p - sum / count);
+    });
+    return scores;
+}
+
 } // namespace
 
 SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> internal,
@@ -73,12 +108,29 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
     const TriangleMesh mesh = marchingTetrahedra(*grid);
     if (mesh.vertices.empty()) throw Error("skin: the internal structure has no surface");
 
-    // Candidates about a voxel apart, in mesh order (deterministic).
+    // Candidates about a voxel apart: in each cell of 1.5 voxels the vertex that stands out most
+    // (crestScores), cells in mesh order (deterministic). The first vertex of a cell lay on a
+    // narrow tendon's side as often as on its crest, and its moved point then failed the
+    // exposure test, so no point held the skin over the crest and it sagged onto the minimum
+    // layer between points: beads along the fingers' backs (docs/skin.md, Control points).
     std::vector<Vec3> candidates;
+    std::vector<double> candidateScores;
     {
-        std::unordered_map<int64_t, char> seen;
-        for (const Vec3& v : mesh.vertices)
-            if (seen.emplace(cellKey(v, 1.5 * h), 1).second) candidates.push_back(v);
+        const std::vector<double> scores = crestScores(mesh.vertices, restInternal, kCrestRadiusMm);
+        std::unordered_map<int64_t, size_t> bestOfCell;
+        std::vector<int64_t> cellOrder;
+        for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+            const int64_t key = cellKey(mesh.vertices[i], 1.5 * h);
+            auto [it, inserted] = bestOfCell.emplace(key, i);
+            if (inserted)
+                cellOrder.push_back(key);
+            else if (scores[i] > scores[it->second])
+                it->second = i;
+        }
+        for (int64_t key : cellOrder) {
+            candidates.push_back(mesh.vertices[bestOfCell[key]]);
+            candidateScores.push_back(scores[bestOfCell[key]]);
+        }
     }
 
     SkinLayout layout;
@@ -122,11 +174,16 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
     std::vector<std::vector<Vec3>> ownMoved(layout.regions.size()),
         ownNormals(layout.regions.size());
     for (uint32_t r = 0; r < layout.regions.size(); ++r) {
+        // Crests first, so that the spacing keeps the points on them and drops their sides'.
         std::vector<size_t> idx;
-        std::vector<Vec3> moved;
         for (size_t i = 0; i < cands.size(); ++i)
-            if (cands[i].kept && cands[i].region == r)
-                idx.push_back(i), moved.push_back(cands[i].moved);
+            if (cands[i].kept && cands[i].region == r) idx.push_back(i);
+        std::stable_sort(idx.begin(), idx.end(), [&](size_t a, size_t b) {
+            return candidateScores[a] > candidateScores[b];
+        });
+        std::vector<Vec3> moved;
+        for (size_t i : idx)
+            moved.push_back(cands[i].moved);
         for (size_t k : poissonDisk(moved, skinPointSpacingMm(layout.regions[r].kind))) {
             const Candidate& c = cands[idx[k]];
             SkinControlPoint cp;

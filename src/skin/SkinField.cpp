@@ -55,6 +55,16 @@ constexpr double kMaxReachMm = 14.0;
 // 2 mm of each other. Not toward the palm: a finger's points near its knuckle lie on the palm's
 // surface, and the blend would bury them (the thickness test).
 constexpr double kDigitUnionBlendMm = 2.0;
+// A digit's skin is clipped at the mid-surface to the other digits' bones (digitContactValue)
+// only where those bones are nearer than this (mm); the clip fades out over the next
+// kContactFadeMm (the value blends from clipped to unclipped). Beyond, the bones' primitives
+// may end (their bounds reach skinInternalMarginMm >= 21 mm past a bone): the clip ended there,
+// a jump in the value of up to 1.4 mm where the thenar region, 27-31 mm from the thumb's and the
+// index's bones, met the index's bounds (built-in hand, near the wrist). Touching fingers meet
+// within 10 mm of their bones; the thumb's metacarpal and the thenar meet the index's within
+// about 15 mm across the first web space.
+constexpr double kContactReachMm = 16.0;
+constexpr double kContactFadeMm = 4.0;
 // Each group's skin meets the minimum thickness (I - minThicknessMm) by a smooth minimum of this
 // radius (mm), scaled by the group's share of its own weight. With the plain minimum the skin
 // had a crease wherever the fit passed under a tendon's ridge with no point on it and the
@@ -107,6 +117,7 @@ constexpr double kPassThroughRadiusMm = 8.0;
 constexpr double kPassThroughMaxMm = 0.75;
 constexpr double kPassThroughMaxOutwardMm = 1.5;
 constexpr double kPassThroughDigitClearanceMm = 2.0;
+constexpr double kPassThroughBesideDigitOutwardMm = 0.3;
 // A group that reaches over another group's points buries them: the palm's over the digits'
 // bases near the knuckles (by 0.3-1.8 mm), a finger over its neighbour's in the web, where
 // the two may overlap (kWebOverlapMm). Each group is also corrected, in full, at every other
@@ -355,15 +366,17 @@ double SkinRegionField::webOverlapMm(const Vec3& pRegion) const {
     return kWebOverlapMm * (1.0 - pastWeb) * palmar;
 }
 
-double SkinRegionField::value(const Vec3& pWorld, double contactMm) const {
+double SkinRegionField::value(const Vec3& pWorld, double contactMm, double clipShare) const {
     const Vec3 q = regionFromWorld_ * pWorld;
     Vec3 g;
     const double f = hrbf_->valueAndGradient(q, g);
     const double gn = g.norm();
     const double v = gn > 1e-3 ? f / gn : f;
-    if (group_ == 0) return v;
+    if (group_ == 0 || clipShare <= 0) return v;
     const double clip = contactMm - webOverlapMm(q);
-    return contactBlendMm_ > 0 ? -smoothMinimum(-v, -clip, contactBlendMm_) : std::max(v, clip);
+    const double clipped =
+        contactBlendMm_ > 0 ? -smoothMinimum(-v, -clip, contactBlendMm_) : std::max(v, clip);
+    return clipShare >= 1 ? clipped : v + clipShare * (clipped - v);
 }
 
 SkinPrimitive::SkinPrimitive(std::vector<SkinRegionField> regions,
@@ -427,14 +440,17 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
     b.minLayer = softInner - minThicknessMm_;
     // Far from every organ: outside, whatever the regions say.
     if (b.inner - maxReachMm_ > 0) return b;
-    // digitContactValue for digit c: half the difference to the nearest other digit's bones.
-    auto contact = [&](int c) {
+    // digitContactValue for digit c: half the difference to the nearest other digit's bones, and
+    // how much of the clip applies: all of it up to kContactReachMm from those bones, none from
+    // kContactFadeMm farther, before their primitives' bounds end (where their minimum jumps).
+    double contactMm[kGroups] = {0, 0, 0, 0, 0, 0}, clipShare[kGroups] = {0, 0, 0, 0, 0, 0};
+    for (int c = 1; c < kGroups; ++c) {
         double other = OrganField::kFarOutside;
         for (int d = 1; d <= 5; ++d)
             if (d != c) other = std::min(other, digitBone[d]);
-        return other >= OrganField::kFarOutside ? -OrganField::kFarOutside
-                                                : 0.5 * (digitBone[c] - other);
-    };
+        contactMm[c] = 0.5 * (digitBone[c] - other);
+        clipShare[c] = 1.0 - smoothStep((other - kContactReachMm) / kContactFadeMm);
+    }
     const double fallback = b.inner - minThicknessMm_;
     const double inward =
         1.0 + (kInwardReach - 1.0) * smoothStep((kInwardGateMm + 2.0 - b.inner) / 2.0);
@@ -447,7 +463,7 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
         if (w <= 0) continue;
         const int g = region.group();
         sw[g] += w;
-        swf[g] += w * region.value(p, g > 0 ? contact(g) : 0.0);
+        swf[g] += w * region.value(p, contactMm[g], clipShare[g]);
     }
     for (int g = 0; g < kGroups; ++g) {
         b.weight[g] = sw[g];
@@ -719,7 +735,8 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
             miss = OrganField::kFarOutside; // the group does not reach it: not a constraint
         } else if (g > 0 && digitContactValue(*digits, g, placed[i].positionMm) >
                                 -kPassThroughDigitClearanceMm) {
-            miss = 0.0; // beside another digit: held where the blend puts it
+            // beside another digit: pushed out only a little, or the skins meet across the cleft
+            miss = std::clamp(miss, -kPassThroughMaxMm, kPassThroughBesideDigitOutwardMm);
         } else {
             miss = std::clamp(miss, -kPassThroughMaxMm, kPassThroughMaxOutwardMm);
         }

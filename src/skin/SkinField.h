@@ -69,8 +69,9 @@ class SkinRegionField {
     double weight(const Vec3& pWorld, double inward) const;
     /// Value at p (world mm); contactMm: digitContactValue of the region's group (its digit) at p
     /// (ignored for the palm's group, 0). A digit's value is at least contactMm -
-    /// webOverlapMm(p in the region's frame).
-    double value(const Vec3& pWorld, double contactMm) const;
+    /// webOverlapMm(p in the region's frame), or with clipShare < 1 that share of the way from
+    /// its unclipped value to that (0: unclipped).
+    double value(const Vec3& pWorld, double contactMm, double clipShare = 1.0) const;
     /// How far (mm) the region's skin may pass the mid-surface to the next digit at p (region
     /// frame: x along the bone from its proximal joint, +y palmar): kWebOverlapMm palmar of the
     /// bone's axis within the web's length, fading to 0 over the next 0.6 of that length and

@@ -34,6 +34,10 @@ constexpr std::array<std::array<int, 3>, kNeighbours> kOffsets = {{{1, 0, 0},
                                                                    {0, -1, -1},
                                                                    {-1, -1, -1}}};
 
+// The face neighbours among kOffsets: +-x, +-y, +-z.
+constexpr uint16_t kFaceNeighbours =
+    (1u << 0) | (1u << 1) | (1u << 2) | (1u << 7) | (1u << 8) | (1u << 9);
+
 bool isEdgeOffset(int dx, int dy, int dz) {
     const bool allNonNegative = dx >= 0 && dy >= 0 && dz >= 0;
     const bool allNonPositive = dx <= 0 && dy <= 0 && dz <= 0;
@@ -106,7 +110,9 @@ Growth grow(const openvdb::FloatGrid& grid, const std::vector<Coord>& candidates
                                       kOffsets[size_t(k)][2])))
                     insideNeighbours |= uint16_t(1u << k);
             const uint8_t cls = link[insideNeighbours];
-            if (!(cls & kInsideConnected)) continue;
+            // Also a face neighbour inside: the inside stays one piece of face neighbours too
+            // (keepLargestPiece's and OpenVDB's segmentation), not joined only along an edge.
+            if (!(cls & kInsideConnected) || !(insideNeighbours & kFaceNeighbours)) continue;
             done[i] = 1;
             changed = true;
             addedAcc.setValueOn(c);
@@ -128,8 +134,12 @@ std::vector<Coord> enclosedNear(const openvdb::FloatGrid& grid, const openvdb::M
     auto outside = [&](const Coord& c) {
         return !(values.getValue(c) < 0) && !addedAcc.isValueOn(c);
     };
-    openvdb::MaskGrid visited;
+    // visited: every flood's voxels; open: those of floods that reached the open outside (grew
+    // past maxVoxels, or met an earlier open flood, whose voxels left on its stack were never
+    // expanded and would otherwise wall a later flood in).
+    openvdb::MaskGrid visited, open;
     auto visitedAcc = visited.getAccessor();
+    auto openAcc = open.getAccessor();
     std::vector<Coord> enclosed;
     for (auto seed = added.cbeginValueOn(); seed; ++seed)
         for (const auto& o : kOffsets) {
@@ -137,18 +147,27 @@ std::vector<Coord> enclosedNear(const openvdb::FloatGrid& grid, const openvdb::M
             if (!outside(start) || visitedAcc.isValueOn(start)) continue;
             std::vector<Coord> piece{start}, stack{start};
             visitedAcc.setValueOn(start);
-            while (!stack.empty() && piece.size() <= maxVoxels) {
+            bool reachesOpen = false;
+            while (!stack.empty() && !reachesOpen) {
                 const Coord c = stack.back();
                 stack.pop_back();
                 for (const auto& d : kOffsets) {
                     const Coord n = c.offsetBy(d[0], d[1], d[2]);
-                    if (!outside(n) || visitedAcc.isValueOn(n)) continue;
+                    if (!outside(n)) continue;
+                    if (visitedAcc.isValueOn(n)) {
+                        reachesOpen = reachesOpen || openAcc.isValueOn(n);
+                        continue;
+                    }
                     visitedAcc.setValueOn(n);
                     piece.push_back(n);
                     stack.push_back(n);
                 }
+                reachesOpen = reachesOpen || piece.size() > maxVoxels;
             }
-            if (piece.size() <= maxVoxels)
+            if (reachesOpen)
+                for (const Coord& c : piece)
+                    openAcc.setValueOn(c);
+            else
                 enclosed.insert(enclosed.end(), piece.begin(), piece.end());
         }
     return enclosed;

@@ -24,10 +24,11 @@ struct ThinTunnelStats {
 /// (polygonize/MarchingTetrahedra: the cube split along its main diagonal, 14 neighbours per
 /// voxel, inside = value < 0). Outside voxels are added to the inside one at a time, shallowest
 /// first, when their inside neighbours are connected among themselves (the voxel's link in that
-/// triangulation): such an addition either keeps the topology or closes a tunnel or a cavity;
-/// one that would join two of them is skipped. Done once over every candidate to find where a
-/// tunnel closes, then again only within a few voxels of those places. Added voxels take the
-/// value -0.05 voxel, so that the surface moves out past them and no farther. Deterministic;
+/// triangulation) and one of them is a face neighbour: such an addition either keeps the
+/// topology or closes a tunnel or a cavity, and the inside stays one piece of face neighbours
+/// (insidePieces); one that would join two parts is skipped. Done once over every candidate to find
+/// where a tunnel closes, then again only within a few voxels of those places. Added voxels take
+/// the value -0.05 voxel, so that the surface moves out past them and no farther. Deterministic;
 /// single-threaded (a frame's skin has a few hundred thousand candidates).
 void closeThinTunnels(openvdb::FloatGrid& grid, double maxValueMm,
                       ThinTunnelStats* statsOut = nullptr);
