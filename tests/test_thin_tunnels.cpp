@@ -14,11 +14,6 @@ using handvdb::test::torusSdf;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-};
-const VdbInit vdbInit;
-
 MeshTopology topologyOf(const openvdb::FloatGrid& grid) {
     return meshTopology(marchingTetrahedra(grid));
 }
@@ -68,16 +63,23 @@ TEST(ThinTunnels, ClosesAPinholeThroughATorus) {
     EXPECT_EQ(levelSetProblems(*grid, 8), "");
 }
 
+namespace {
+// Closing finds no tunnel in `grid` and changes no voxel of it.
+void expectUntouched(openvdb::FloatGrid& grid) {
+    const auto before = grid.deepCopy();
+    ThinTunnelStats stats;
+    closeThinTunnels(grid, kMaxValue, &stats);
+    EXPECT_GT(stats.candidates, 1000u);
+    EXPECT_EQ(stats.tunnels, 0u);
+    EXPECT_EQ(changedVoxels(grid, *before).size(), 0u);
+}
+} // namespace
+
 // A torus with a real hole (8 mm across) keeps it, and nothing moves.
 TEST(ThinTunnels, KeepsAWideHole) {
     auto grid = sampledLevelSet([](const Vec3& p) { return torusSdf(p, Vec3::Zero(), 6.0, 2.0); },
                                 Aabb{Vec3(-9, -9, -3), Vec3(9, 9, 3)}, kVoxel);
-    const auto before = grid->deepCopy();
-    ThinTunnelStats stats;
-    closeThinTunnels(*grid, kMaxValue, &stats);
-    EXPECT_GT(stats.candidates, 1000u);
-    EXPECT_EQ(stats.tunnels, 0u);
-    EXPECT_EQ(changedVoxels(*grid, *before).size(), 0u);
+    expectUntouched(*grid);
     EXPECT_EQ(topologyOf(*grid).eulerCharacteristic, 0);
 }
 
@@ -123,10 +125,5 @@ TEST(ThinTunnels, LeavesASphereAlone) {
     auto grid =
         sampledLevelSet([](const Vec3& p) { return (p - Vec3(0.1, 0.2, 0.3)).norm() - 5.0; },
                         Aabb{Vec3(-6, -6, -6), Vec3(6, 6, 6)}, kVoxel);
-    const auto before = grid->deepCopy();
-    ThinTunnelStats stats;
-    closeThinTunnels(*grid, kMaxValue, &stats);
-    EXPECT_GT(stats.candidates, 1000u);
-    EXPECT_EQ(stats.tunnels, 0u);
-    EXPECT_EQ(changedVoxels(*grid, *before).size(), 0u);
+    expectUntouched(*grid);
 }

@@ -110,9 +110,10 @@ constexpr double kWebOverlapFadeFraction = 0.6;
 // (between MyoHand's extensor tendons at the knuckles), and pulling the skin down to them in
 // full made pits, one a handle. Pushed out, by at most kPassThroughMaxOutwardMm: that makes no
 // pit, and puts MyoHand's palmar points over the 4th metacarpal (missed by 0.8-1.1 mm) on the
-// skin. Points within kPassThroughDigitClearanceMm of the mid-surface to another digit are held
-// where the blend puts them: moved out in full, two fingers' skins met in a bar across the
-// cleft between them (a handle on MyoHand at rest). Measured in docs/skin.md.
+// skin. Points within kPassThroughDigitClearanceMm of the mid-surface to another digit are pushed
+// out by at most kPassThroughBesideDigitOutwardMm: moved out in full, two fingers' skins met in a
+// bar across the cleft between them (a handle on MyoHand at rest); held where the blend put
+// them, a MyoHand point beside the index lay 0.58 mm outside the skin. Measured in docs/skin.md.
 constexpr double kPassThroughRadiusMm = 8.0;
 constexpr double kPassThroughMaxMm = 0.75;
 constexpr double kPassThroughMaxOutwardMm = 1.5;
