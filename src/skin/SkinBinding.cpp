@@ -36,23 +36,33 @@ int64_t cellKey(const Vec3& p, double cellMm) {
     return (x << 42) | (y << 21) | z;
 }
 
+// Indices of points filed by cellKey at a cell size.
+using CellIndex = std::unordered_map<int64_t, std::vector<size_t>>;
+
+// Calls visit(j) for every point j filed in cells (cellKey at radiusMm) closer than radiusMm to
+// p, until visit returns false.
+template <class Visit>
+void forEachWithin(const CellIndex& cells, const std::vector<Vec3>& points, const Vec3& p,
+                   double radiusMm, Visit visit) {
+    for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dz = -1; dz <= 1; ++dz) {
+                auto it = cells.find(cellKey(p + radiusMm * Vec3(dx, dy, dz), radiusMm));
+                if (it == cells.end()) continue;
+                for (size_t j : it->second)
+                    if ((points[j] - p).squaredNorm() < radiusMm * radiusMm && !visit(j)) return;
+            }
+}
+
 // Greedy Poisson-disk selection in the given order: a point is taken when none taken so far is
 // closer than spacingMm. Returns indices into points.
 std::vector<size_t> poissonDisk(const std::vector<Vec3>& points, double spacingMm) {
-    std::unordered_map<int64_t, std::vector<size_t>> grid;
+    CellIndex grid;
     std::vector<size_t> taken;
-    const double s2 = spacingMm * spacingMm;
     for (size_t i = 0; i < points.size(); ++i) {
         const Vec3& p = points[i];
         bool free = true;
-        for (int dx = -1; dx <= 1 && free; ++dx)
-            for (int dy = -1; dy <= 1 && free; ++dy)
-                for (int dz = -1; dz <= 1 && free; ++dz) {
-                    auto it = grid.find(cellKey(p + spacingMm * Vec3(dx, dy, dz), spacingMm));
-                    if (it == grid.end()) continue;
-                    for (size_t j : it->second)
-                        if ((points[j] - p).squaredNorm() < s2) free = false;
-                }
+        forEachWithin(grid, points, p, spacingMm, [&](size_t) { return free = false; });
         if (!free) continue;
         grid[cellKey(p, spacingMm)].push_back(i);
         taken.push_back(i);
@@ -66,7 +76,7 @@ std::vector<size_t> poissonDisk(const std::vector<Vec3>& points, double spacingM
 // surface.
 std::vector<double> crestScores(const std::vector<Vec3>& vertices, const InternalField& internal,
                                 double radiusMm) {
-    std::unordered_map<int64_t, std::vector<size_t>> cells;
+    CellIndex cells;
     for (size_t i = 0; i < vertices.size(); ++i)
         cells[cellKey(vertices[i], radiusMm)].push_back(i);
     std::vector<double> scores(vertices.size(), 0.0);
@@ -77,15 +87,11 @@ std::vector<double> crestScores(const std::vector<Vec3>& vertices, const Interna
         if (gradient.squaredNorm() < 1e-12) return;
         Vec3 sum = Vec3::Zero();
         double count = 0;
-        for (int dx = -1; dx <= 1; ++dx)
-            for (int dy = -1; dy <= 1; ++dy)
-                for (int dz = -1; dz <= 1; ++dz) {
-                    auto it = cells.find(cellKey(p + radiusMm * Vec3(dx, dy, dz), radiusMm));
-                    if (it == cells.end()) continue;
-                    for (size_t j : it->second)
-                        if ((vertices[j] - p).squaredNorm() < radiusMm * radiusMm)
-                            sum += vertices[j], count += 1;
-                }
+        forEachWithin(cells, vertices, p, radiusMm, [&](size_t j) {
+            sum += vertices[j];
+            count += 1;
+            return true;
+        });
         scores[i] = gradient.normalized().dot(p - sum / count);
     });
     return scores;

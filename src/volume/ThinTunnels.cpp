@@ -85,7 +85,8 @@ class LinkTable {
 };
 
 struct Growth {
-    std::vector<Coord> added;   // in the order they were added
+    std::vector<Coord> added;                                       // in the order they were added
+    openvdb::MaskGrid::Ptr addedMask = openvdb::MaskGrid::create(); // the same voxels
     std::vector<Coord> tunnels; // the added voxels that closed a tunnel or filled a cavity
 };
 
@@ -94,11 +95,10 @@ struct Growth {
 Growth grow(const openvdb::FloatGrid& grid, const std::vector<Coord>& candidates,
             const LinkTable& link) {
     auto values = grid.getConstAccessor();
-    openvdb::MaskGrid addedMask;
-    auto addedAcc = addedMask.getAccessor();
+    Growth growth;
+    auto addedAcc = growth.addedMask->getAccessor();
     auto inside = [&](const Coord& c) { return values.getValue(c) < 0 || addedAcc.isValueOn(c); };
     std::vector<char> done(candidates.size(), 0);
-    Growth growth;
     for (bool changed = true; changed;) {
         changed = false;
         for (size_t i = 0; i < candidates.size(); ++i) {
@@ -205,26 +205,15 @@ void closeThinTunnels(openvdb::FloatGrid& grid, double maxValueMm, ThinTunnelSta
                                            openvdb::tools::NN_FACE_EDGE_VERTEX,
                                            openvdb::tools::IGNORE_TILES);
         auto nearAcc = nearTunnel.getConstAccessor();
-        openvdb::MaskGrid addedEverywhere;
-        {
-            auto acc = addedEverywhere.getAccessor();
-            for (const Coord& c : everywhere.added)
-                acc.setValueOn(c);
-        }
-        auto addedAcc = addedEverywhere.getConstAccessor();
+        auto addedAcc = everywhere.addedMask->getConstAccessor();
         std::vector<Coord> local;
         for (const Coord& c : candidates)
             if (nearAcc.isValueOn(c) && addedAcc.isValueOn(c)) local.push_back(c);
         const Growth closing = grow(grid, local, link);
-        openvdb::MaskGrid closed;
-        {
-            auto acc = closed.getAccessor();
-            for (const Coord& c : closing.added)
-                acc.setValueOn(c);
-        }
         // A membrane can enclose a cavity (two across one tunnel); the inside stays one piece.
         constexpr size_t kMaxCavityVoxels = 4096;
-        const std::vector<Coord> cavities = enclosedNear(grid, closed, kMaxCavityVoxels);
+        const std::vector<Coord> cavities =
+            enclosedNear(grid, *closing.addedMask, kMaxCavityVoxels);
         stats.tunnels = closing.tunnels.size();
         stats.voxelsMoved = closing.added.size() + cavities.size();
         const float insideValue = -0.05f * float(grid.voxelSize()[0]);
