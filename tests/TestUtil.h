@@ -31,6 +31,12 @@ inline std::string myohandDir() {
     if (dirVar.empty())                                                                            \
     GTEST_SKIP() << "MyoHand data not found (set HANDVDB_DATA or provide ../shared/data/myohand)"
 
+// The MyoHand skin tests take 5-10 minutes each under ASan (its skin rig's region fits and 1 mm
+// frames); the sanitized suite runs the built-in hand's skin tests, which go through the same code.
+#define HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS()                                               \
+    if (::handvdb::test::sanitizedRun())                                                           \
+    GTEST_SKIP() << "MyoHand skin: Release suite only (built-in hand's skin tests cover the code)"
+
 /// The process's folder for test files, TMPDIR/handvdb_test_PID (ctest runs tests in parallel
 /// processes that may ask for the same scratch name). It is removed when the process exits
 /// normally, so that repeated runs leave nothing in the temp dir; HANDVDB_KEEP_TEST_FILES=1 keeps

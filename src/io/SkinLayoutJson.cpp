@@ -2,6 +2,8 @@
 
 #include "io/JsonUtil.h"
 
+#include <cmath>
+
 namespace handvdb {
 
 using nlohmann::json;
@@ -43,15 +45,23 @@ json skinLayoutToJson(const SkinLayout& skin, const Rig& rig) {
                            {"palmar_thickness_mm", r.palmarThicknessMm},
                            {"dorsal_thickness_mm", r.dorsalThicknessMm},
                            {"overlap_points", r.overlapPoints}});
-    json region = json::array(), bone = json::array(), pos = json::array();
+    json region = json::array(), bone = json::array(), pos = json::array(), fill = json::array(),
+         normal = json::array();
     for (const SkinControlPoint& p : skin.points) {
         region.push_back(p.region);
         bone.push_back(rig.bones[size_t(p.bone)].name);
         pos.push_back(toJson(p.posBoneMm));
+        fill.push_back(p.levelFillMm);
+        normal.push_back(toJson(p.levelledNormalBone));
     }
     return {{"min_thickness_mm", skin.minThicknessMm},
             {"regions", regions},
-            {"points", {{"region", region}, {"bone", bone}, {"pos_bone_mm", pos}}}};
+            {"points",
+             {{"region", region},
+              {"bone", bone},
+              {"pos_bone_mm", pos},
+              {"level_fill_mm", fill},
+              {"levelled_normal_bone", normal}}}};
 }
 
 SkinLayout skinLayoutFromJson(const json& doc, const Rig& rig, const std::string& file) {
@@ -60,11 +70,21 @@ SkinLayout skinLayoutFromJson(const json& doc, const Rig& rig, const std::string
     SkinLayout skin;
     skin.minThicknessMm = positiveMm(top["min_thickness_mm"]);
     const JsonCursor points = top["points"];
-    points.allowOnly({"region", "bone", "pos_bone_mm"});
+    points.allowOnly({"region", "bone", "pos_bone_mm", "level_fill_mm", "levelled_normal_bone"});
     const JsonCursor region = points["region"], bone = points["bone"], pos = points["pos_bone_mm"];
     const size_t n = region.size();
     if (bone.size() != n || pos.size() != n)
         points.fail("region, bone and pos_bone_mm must have the same length");
+    // Rigs from before the palm levelling (2026-12-24) have neither: no point is levelled.
+    const bool levelled = points.has("level_fill_mm") || points.has("levelled_normal_bone");
+    std::vector<double> fills(n, 0.0);
+    std::vector<Vec3> levelledNormals(n, Vec3::Zero());
+    if (levelled) {
+        fills = points["level_fill_mm"].numbers();
+        levelledNormals = points["levelled_normal_bone"].vec3s();
+        if (fills.size() != n || levelledNormals.size() != n)
+            points.fail("level_fill_mm and levelled_normal_bone must have one entry per point");
+    }
     const JsonCursor regions = top["regions"];
     for (size_t i = 0; i < regions.size(); ++i) {
         const JsonCursor jr = regions[i];
@@ -96,6 +116,12 @@ SkinLayout skinLayoutFromJson(const json& doc, const Rig& rig, const std::string
         p.region = uint32_t(r);
         p.bone = boneIndex(rig, bone[i]);
         p.posBoneMm = pos[i].vec3();
+        if (fills[i] < 0) points["level_fill_mm"][i].fail("must be >= 0 mm");
+        const double norm = levelledNormals[i].norm();
+        if (norm != 0 && std::abs(norm - 1.0) > 1e-3)
+            points["levelled_normal_bone"][i].fail("must be a unit vector or [0, 0, 0]");
+        p.levelFillMm = fills[i];
+        p.levelledNormalBone = levelledNormals[i];
         skin.points.push_back(p);
     }
     return skin;

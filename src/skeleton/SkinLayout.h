@@ -43,6 +43,11 @@ struct SkinControlPoint {
     uint32_t region = 0;
     int bone = -1;
     Vec3 posBoneMm = Vec3::Zero();
+    /// Palm levelling (skin/PalmLevelling, fixed at rest): how far (mm) the point moves out
+    /// beyond its thickness, and its normal in the bone's frame (zero: the internal structure's
+    /// normal). Both zero off the palm's palmar side.
+    double levelFillMm = 0;
+    Vec3 levelledNormalBone = Vec3::Zero();
 };
 
 struct SkinLayout {

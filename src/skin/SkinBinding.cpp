@@ -168,9 +168,13 @@ SkinLayout bindSkin(const Rig& rig, std::shared_ptr<const InternalField> interna
         const Vec3 posBone = world[size_t(c.bone)].inverse() * p;
         // The region's own thickness: the points' blend (skinPointThicknesses) needs the points.
         const SkinRegion& region = layout.regions[c.region];
+        SkinControlPoint point;
+        point.region = c.region;
+        point.bone = c.bone;
+        point.posBoneMm = posBone;
         const PlacedSkinPoint placed =
-            placeSkinPoint(region, {region.palmarThicknessMm, region.dorsalThicknessMm}, c.bone,
-                           posBone, skinWebLengthMm(rig, region), world, restInternal, digits);
+            placeSkinPoint(region, {region.palmarThicknessMm, region.dorsalThicknessMm}, point,
+                           skinWebLengthMm(rig, region), world, restInternal, digits);
         c.kept = placed.kept;
         c.moved = placed.positionMm;
         c.normal = placed.normal;

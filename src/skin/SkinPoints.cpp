@@ -47,11 +47,13 @@ double digitContactValue(const DigitBoneFields& digits, int c, const Vec3& p) {
     return 0.5 * (digits.own[size_t(c)].value(p) - other);
 }
 
-PlacedSkinPoint placeSkinPoint(const SkinRegion& region, const SkinThickness& thickness, int bone,
-                               const Vec3& posBoneMm, double webLengthMm,
+PlacedSkinPoint placeSkinPoint(const SkinRegion& region, const SkinThickness& thickness,
+                               const SkinControlPoint& point, double webLengthMm,
                                const std::vector<Rigid>& worldFromBone,
                                const InternalField& internal, const DigitBoneFields& digits) {
     PlacedSkinPoint out;
+    const int bone = point.bone;
+    const Vec3& posBoneMm = point.posBoneMm;
     Vec3 q = worldFromBone[size_t(bone)] * posBoneMm, g;
     // Tendons slide over the bones, so the point fixed to the bone is put back on the surface.
     for (int step = 0; step < kProjectionSteps; ++step) {
@@ -92,6 +94,12 @@ PlacedSkinPoint placeSkinPoint(const SkinRegion& region, const SkinThickness& th
     const bool otherDigit =
         region.chain > 0 && !inWeb && digitContactValue(digits, region.chain, ball) > 0;
     if (!otherDigit) out.kept = out.kept && internal.value(ball) >= bridge - kBridgeIntrusionMm;
+    // The palm's levelling, fixed at rest (PalmLevelling): past the exposure test, which is the
+    // structure's.
+    out.positionMm += point.levelFillMm * n;
+    out.thicknessMm += point.levelFillMm;
+    if (point.levelledNormalBone.squaredNorm() > 0)
+        out.normal = worldFromBone[size_t(bone)].linear() * point.levelledNormalBone;
     return out;
 }
 
@@ -105,8 +113,8 @@ std::vector<PlacedSkinPoint> placeSkinPoints(const Rig& rig,
     tbb::parallel_for(size_t(0), points.size(), [&](size_t i) {
         const SkinControlPoint& cp = points[i];
         const SkinRegion& region = rig.skin.regions[cp.region];
-        placed[i] = placeSkinPoint(region, thickness[i], cp.bone, cp.posBoneMm,
-                                   skinWebLengthMm(rig, region), worldFromBone, internal, digits);
+        placed[i] = placeSkinPoint(region, thickness[i], cp, skinWebLengthMm(rig, region),
+                                   worldFromBone, internal, digits);
     });
     return placed;
 }

@@ -38,7 +38,7 @@ struct PlacedSkinPoint {
     Vec3 surfaceMm = Vec3::Zero();  ///< on the internal structure's surface
     Vec3 positionMm = Vec3::Zero(); ///< moved out by thicknessMm: what the region HRBF fits
     Vec3 normal = Vec3::Zero();     ///< outward unit normal there
-    double thicknessMm = 0;         ///< the thickness used (shortened at contact)
+    double thicknessMm = 0;         ///< the thickness used (shortened at contact, levelled)
     bool contact = false;           ///< thickness shortened by another digit
     /// Exposed: the moved point is (within tolerance) thicknessMm from the whole internal
     /// structure. Points in folds (a flexed joint's palmar crease, between tendons) are not, and
@@ -47,16 +47,16 @@ struct PlacedSkinPoint {
 };
 
 /// @brief Places every control point of rig.skin for the pose given by worldFromBone, each with
-/// its skinPointThicknesses.
+/// its skinPointThicknesses and its palm levelling (SkinControlPoint::levelFillMm).
 std::vector<PlacedSkinPoint> placeSkinPoints(const Rig& rig,
                                              const std::vector<Rigid>& worldFromBone,
                                              const InternalField& internal,
                                              const DigitBoneFields& digits);
 
-/// @brief The same for one point fixed to `bone` at posBoneMm, owned by `region`, with the
+/// @brief The same for one point (its bone, position and levelling; owned by `region`), with the
 /// thickness `thickness` (skinPointThicknesses); webLengthMm is skinWebLengthMm(rig, region).
-PlacedSkinPoint placeSkinPoint(const SkinRegion& region, const SkinThickness& thickness, int bone,
-                               const Vec3& posBoneMm, double webLengthMm,
+PlacedSkinPoint placeSkinPoint(const SkinRegion& region, const SkinThickness& thickness,
+                               const SkinControlPoint& point, double webLengthMm,
                                const std::vector<Rigid>& worldFromBone,
                                const InternalField& internal, const DigitBoneFields& digits);
 

@@ -1,0 +1,308 @@
+// The palm's levelling (skin/PalmLevelling): analytic patches (flat, convex, grooved, tilted
+// normals), its caps and weights, and on both hands the palm's palmar relief with and without it.
+#include "TestUtil.h"
+
+#include "core/Error.h"
+#include "pipeline/OrganFields.h"
+#include "pipeline/Prepare.h"
+#include "skeleton/Pose.h"
+#include "skin/PalmLevelling.h"
+#include "skin/SkinRegions.h"
+
+#include <Eigen/Cholesky>
+#include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <iostream>
+#include <random>
+
+using namespace handvdb;
+
+namespace {
+
+// A square grid of points (spacing mm, half-width mm) on the plane z = height(x, y), normals +z.
+struct Patch {
+    std::vector<Vec3> positions, normals;
+    std::vector<double> weights;
+};
+template <class Height> Patch gridPatch(double spacingMm, double halfWidthMm, Height height) {
+    Patch p;
+    for (double y = -halfWidthMm; y <= halfWidthMm + 1e-9; y += spacingMm)
+        for (double x = -halfWidthMm; x <= halfWidthMm + 1e-9; x += spacingMm) {
+            p.positions.emplace_back(x, y, height(x, y));
+            p.normals.push_back(Vec3::UnitZ());
+            p.weights.push_back(1.0);
+        }
+    return p;
+}
+
+// Points at least marginMm from the patch's border (their neighbourhoods are whole).
+bool interior(const Vec3& p, double halfWidthMm, double marginMm) {
+    return std::abs(p.x()) <= halfWidthMm - marginMm && std::abs(p.y()) <= halfWidthMm - marginMm;
+}
+
+double angleDegrees(const Vec3& a, const Vec3& b) {
+    return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+} // namespace
+
+TEST(PalmLevelling, FlatPatchIsUntouched) {
+    const Patch p = gridPatch(4.0, 24.0, [](double, double) { return 0.0; });
+    std::vector<double> fill;
+    std::vector<Vec3> normals;
+    levelPoints(p.positions, p.normals, p.weights, LevellingOptions(), fill, normals);
+    ASSERT_EQ(fill.size(), p.positions.size());
+    for (size_t i = 0; i < fill.size(); ++i) {
+        EXPECT_LT(fill[i], 1e-9) << i;
+        EXPECT_LT(angleDegrees(normals[i], Vec3::UnitZ()), 1e-6) << i;
+    }
+}
+
+TEST(PalmLevelling, ConvexPatchIsNotRaised) {
+    // A cap of a sphere of 40 mm (about the palm's curvature across the knuckles), radial normals.
+    const double radius = 40.0;
+    Patch p;
+    for (double y = -24; y <= 24; y += 3.0)
+        for (double x = -24; x <= 24; x += 3.0) {
+            const Vec3 n = Vec3(x, y, std::sqrt(radius * radius - x * x - y * y)).normalized();
+            p.positions.push_back(radius * n);
+            p.normals.push_back(n);
+            p.weights.push_back(1.0);
+        }
+    std::vector<double> fill;
+    std::vector<Vec3> normals;
+    levelPoints(p.positions, p.normals, p.weights, LevellingOptions(), fill, normals);
+    for (size_t i = 0; i < fill.size(); ++i) {
+        EXPECT_EQ(fill[i], 0.0) << i; // the plane through its neighbours lies below it, or they
+                                      // lie to one side (the patch's border)
+        if (interior(p.positions[i], 24.0, 12.0)) { // symmetric neighbourhoods: the normal holds
+            EXPECT_LT(angleDegrees(normals[i], p.normals[i]), 0.5) << i;
+        }
+    }
+}
+
+TEST(PalmLevelling, AGrooveIsFilledAndNothingIsLowered) {
+    // One point 1 mm below a flat patch: raised back onto it; its neighbours see a plane below
+    // them and stay.
+    Patch p = gridPatch(4.0, 24.0, [](double, double) { return 0.0; });
+    size_t centre = 0;
+    for (size_t i = 0; i < p.positions.size(); ++i)
+        if (p.positions[i].norm() < 1e-9) centre = i;
+    p.positions[centre].z() = -1.0;
+    std::vector<double> fill;
+    std::vector<Vec3> normals;
+    levelPoints(p.positions, p.normals, p.weights, LevellingOptions(), fill, normals);
+    EXPECT_GT(fill[centre], 0.8);
+    EXPECT_LE(fill[centre], 1.0 + 1e-9);
+    for (size_t i = 0; i < fill.size(); ++i)
+        if (i != centre) {
+            EXPECT_EQ(fill[i], 0.0) << i;
+        }
+
+    // Parallel ridges 8 mm apart, 3 mm from crest to groove (flexor tendons under the palm):
+    // the grooves fill, the crests stay, the relief more than halves.
+    const double halfWidth = 30.0;
+    const Patch ridges = gridPatch(
+        2.0, halfWidth, [](double x, double) { return 1.5 * std::cos(2.0 * M_PI * x / 8.0); });
+    levelPoints(ridges.positions, ridges.normals, ridges.weights, LevellingOptions(), fill,
+                normals);
+    double lowBefore = 1e9, highBefore = -1e9, lowAfter = 1e9, highAfter = -1e9;
+    for (size_t i = 0; i < fill.size(); ++i) {
+        EXPECT_GE(fill[i], 0.0);
+        EXPECT_LE(fill[i], LevellingOptions().maxFillMm + 1e-9);
+        if (!interior(ridges.positions[i], halfWidth, 12.0)) continue;
+        const double before = ridges.positions[i].z(), after = before + fill[i];
+        lowBefore = std::min(lowBefore, before), highBefore = std::max(highBefore, before);
+        lowAfter = std::min(lowAfter, after), highAfter = std::max(highAfter, after);
+    }
+    std::cout << "ridges: relief " << highBefore - lowBefore << " -> " << highAfter - lowAfter
+              << " mm\n";
+    EXPECT_NEAR(highAfter, highBefore, 1e-9); // the crests are not raised
+    EXPECT_LT(highAfter - lowAfter, 0.5 * (highBefore - lowBefore));
+}
+
+TEST(PalmLevelling, NormalsTurnToTheNeighboursPlane) {
+    // A flat patch whose normals lean by up to 25 degrees (a tendon's sides): each interior
+    // point's normal becomes the plane's.
+    Patch p = gridPatch(3.0, 24.0, [](double, double) { return 0.0; });
+    std::mt19937 random(7);
+    std::uniform_real_distribution<double> lean(-0.45, 0.45);
+    for (Vec3& n : p.normals)
+        n = Vec3(lean(random), lean(random), 1.0).normalized();
+    std::vector<double> fill;
+    std::vector<Vec3> normals;
+    levelPoints(p.positions, p.normals, p.weights, LevellingOptions(), fill, normals);
+    for (size_t i = 0; i < normals.size(); ++i) {
+        EXPECT_NEAR(normals[i].norm(), 1.0, 1e-12);
+        if (interior(p.positions[i], 24.0, 12.0)) {
+            EXPECT_LT(angleDegrees(normals[i], Vec3::UnitZ()), 1.0) << i;
+        }
+    }
+}
+
+TEST(PalmLevelling, WeightsAndTheCap) {
+    // A point 5 mm down a flat patch is raised by the cap, 3 mm; with weight 0.5 by half of it and
+    // its normal turns halfway; with weight 0 it stays, and only serves as a neighbour.
+    for (double weight : {1.0, 0.5, 0.0}) {
+        Patch p = gridPatch(4.0, 24.0, [](double, double) { return 0.0; });
+        size_t centre = 0;
+        for (size_t i = 0; i < p.positions.size(); ++i)
+            if (p.positions[i].norm() < 1e-9) centre = i;
+        p.positions[centre].z() = -5.0;
+        p.normals[centre] = Vec3(0.5, 0, 1).normalized();
+        p.weights[centre] = weight;
+        std::vector<double> fill;
+        std::vector<Vec3> normals;
+        levelPoints(p.positions, p.normals, p.weights, LevellingOptions(), fill, normals);
+        EXPECT_NEAR(fill[centre], weight * LevellingOptions().maxFillMm, 1e-9) << weight;
+        const double lean = angleDegrees(p.normals[centre], Vec3::UnitZ());
+        const double left = angleDegrees(normals[centre], Vec3::UnitZ());
+        if (weight == 1.0) {
+            EXPECT_LT(left, 2.0);
+        } else if (weight == 0.5) {
+            EXPECT_NEAR(left, 0.5 * lean, 2.0);
+        } else {
+            EXPECT_NEAR(left, lean, 1e-9);
+        }
+    }
+    std::vector<double> fill;
+    std::vector<Vec3> normals;
+    EXPECT_THROW(levelPoints({Vec3::Zero()}, {}, {1.0}, LevellingOptions(), fill, normals), Error);
+}
+
+namespace {
+
+// Roughness of the palm's palmar skin (mm): the RMS of the skin's height along the palmar axis
+// minus a plane fitted to it with Gaussian weights (sigma 4 mm), over the quadrilateral of the 3rd
+// and 5th metacarpals from 25 % to 85 % of their length, sampled every mm from the skin's function
+// (rest pose).
+double palmRoughnessMm(const Rig& rig) {
+    const Pose pose = restPose(rig);
+    const auto organs = organFields(rig, pose);
+    const OrganField* skin = nullptr;
+    for (const auto& [name, field] : organs)
+        if (name == "skin") skin = &field;
+    EXPECT_TRUE(skin);
+    if (!skin) return NAN;
+    // A metacarpal's base and head: its rotation centre and its proximal phalanx's.
+    auto ends = [&](int digit, Vec3& base, Vec3& head) {
+        for (size_t b = 0; b < rig.bones.size(); ++b) {
+            const RigBone& bone = rig.bones[b];
+            if (bone.digit != digit) continue;
+            if (bone.kind == BoneKind::Metacarpal) base = bone.rotationCenterMm;
+            if (bone.kind == BoneKind::Phalanx &&
+                rig.bones[size_t(bone.parent)].kind == BoneKind::Metacarpal)
+                head = bone.rotationCenterMm;
+        }
+    };
+    // Between the 3rd and 5th metacarpals: the thenar eminence, which is not levelled, lies over
+    // the 2nd's proximal half on MyoHand (the valley between them reads as roughness).
+    Vec3 base2, head2, base5, head5;
+    ends(3, base2, head2);
+    ends(5, base5, head5);
+    const Vec3 palmar = rig.hand.palmar.normalized();
+    const double stepMm = 1.0, sigmaMm = 4.0;
+    const int nu = int((head2 - base2).norm() * 0.6 / stepMm),
+              nv = int((base2 - base5).norm() / stepMm);
+    std::vector<double> height(size_t(nu) * nv, NAN);
+    tbb::parallel_for(0, nv, [&](int j) {
+        for (int i = 0; i < nu; ++i) {
+            const double s = 0.25 + 0.6 * i / (nu - 1.0), t = j / (nv - 1.0);
+            const Vec3 on =
+                (1 - t) * (base5 + s * (head5 - base5)) + t * (base2 + s * (head2 - base2));
+            // March out from the metacarpals' plane (inside the hand) to the first outside
+            // sample: the palm's own surface, not a thumb lying over it.
+            if (skin->value(on) >= 0) continue;
+            for (double h = 0.5; h < 60.0; h += 0.5) {
+                if (skin->value(on + h * palmar) < 0) continue;
+                double lo = h - 0.5, hi = h; // inside at lo, outside at hi
+                for (int k = 0; k < 14; ++k) {
+                    const double mid = 0.5 * (lo + hi);
+                    (skin->value(on + mid * palmar) < 0 ? lo : hi) = mid;
+                }
+                height[size_t(j) * nu + i] = 0.5 * (lo + hi);
+                break;
+            }
+        }
+    });
+    // Each sample against the plane fitted to the samples around it with Gaussian weights (a
+    // plane, not a mean, so that the grid's borders, seen from one side, read no slope).
+    const int reach = int(2.0 * sigmaMm / stepMm);
+    double sum2 = 0;
+    size_t count = 0;
+    for (int j = 0; j < nv; ++j)
+        for (int i = 0; i < nu; ++i) {
+            const double h = height[size_t(j) * nu + i];
+            if (std::isnan(h)) continue;
+            Eigen::Matrix3d lhs = Eigen::Matrix3d::Zero();
+            Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+            for (int b = std::max(-reach, -j); b <= std::min(reach, nv - 1 - j); ++b)
+                for (int a = std::max(-reach, -i); a <= std::min(reach, nu - 1 - i); ++a) {
+                    const double hn = height[size_t(j + b) * nu + (i + a)];
+                    if (std::isnan(hn)) continue;
+                    const double w =
+                        std::exp(-(a * a + b * b) * stepMm * stepMm / (2 * sigmaMm * sigmaMm));
+                    const Eigen::Vector3d row(1.0, a * stepMm, b * stepMm);
+                    lhs += w * row * row.transpose();
+                    rhs += w * hn * row;
+                }
+            const double residual = h - lhs.ldlt().solve(rhs)[0];
+            sum2 += residual * residual;
+            ++count;
+        }
+    EXPECT_GT(count, 300u);
+    return std::sqrt(sum2 / double(count));
+}
+
+void expectLevelPalm(const Rig& rig, const char* what) {
+    // Where the levelling applies: the palm's group, its palmar side.
+    size_t levelled = 0;
+    const std::vector<Rigid> rest = worldFromBone(rig, restPose(rig));
+    for (const SkinControlPoint& cp : rig.skin.points) {
+        if (cp.levelledNormalBone.squaredNorm() == 0) {
+            EXPECT_EQ(cp.levelFillMm, 0.0);
+            continue;
+        }
+        ++levelled;
+        const SkinRegion& region = rig.skin.regions[cp.region];
+        EXPECT_EQ(skinBlendGroup(rig, region), 0) << region.name;
+        EXPECT_NEAR(cp.levelledNormalBone.norm(), 1.0, 1e-9);
+        EXPECT_GE(cp.levelFillMm, 0.0);
+        EXPECT_LE(cp.levelFillMm, LevellingOptions().maxFillMm + 1e-9);
+        const Vec3 palmar = rest[size_t(region.bone)].linear() * Vec3::UnitY();
+        // Dorsal points (cosine below -0.35 with the palmar axis) are not levelled; a normal
+        // turns by a few tens of degrees at most.
+        EXPECT_GT((rest[size_t(cp.bone)].linear() * cp.levelledNormalBone).dot(palmar), -0.6)
+            << region.name;
+    }
+    EXPECT_GT(levelled, 50u) << what;
+    Rig unlevelled = rig;
+    for (SkinControlPoint& cp : unlevelled.skin.points) {
+        cp.levelFillMm = 0;
+        cp.levelledNormalBone = Vec3::Zero();
+    }
+    const double with = palmRoughnessMm(rig), without = palmRoughnessMm(unlevelled);
+    std::cout << what << ": " << levelled << " points levelled; the palm's palmar roughness "
+              << without << " mm without levelling, " << with << " with it\n";
+    EXPECT_LT(with, 0.7 * without) << what;
+}
+
+} // namespace
+
+TEST(PalmLevelling, ThePalmIsLevelBuiltinHand) {
+    PrepareOptions options;
+    options.skin = "builtin";
+    expectLevelPalm(prepareRig(options).rig, "built-in");
+}
+
+TEST(PalmLevelling, ThePalmIsLevelMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    PrepareOptions options;
+    options.skeleton = dir + "/bones.obj";
+    options.myohandTendons = dir + "/tendons.json";
+    options.skin = "builtin";
+    expectLevelPalm(prepareRig(options).rig, "MyoHand");
+}
