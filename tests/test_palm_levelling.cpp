@@ -199,19 +199,19 @@ double palmRoughnessMm(const Rig& rig) {
     };
     // Between the 3rd and 5th metacarpals: the thenar eminence, which is not levelled, lies over
     // the 2nd's proximal half on MyoHand (the valley between them reads as roughness).
-    Vec3 base2, head2, base5, head5;
-    ends(3, base2, head2);
+    Vec3 base3, head3, base5, head5;
+    ends(3, base3, head3);
     ends(5, base5, head5);
     const Vec3 palmar = rig.hand.palmar.normalized();
     const double stepMm = 1.0, sigmaMm = 4.0;
-    const int nu = int((head2 - base2).norm() * 0.6 / stepMm),
-              nv = int((base2 - base5).norm() / stepMm);
+    const int nu = int((head3 - base3).norm() * 0.6 / stepMm),
+              nv = int((base3 - base5).norm() / stepMm);
     std::vector<double> height(size_t(nu) * nv, NAN);
     tbb::parallel_for(0, nv, [&](int j) {
         for (int i = 0; i < nu; ++i) {
             const double s = 0.25 + 0.6 * i / (nu - 1.0), t = j / (nv - 1.0);
             const Vec3 on =
-                (1 - t) * (base5 + s * (head5 - base5)) + t * (base2 + s * (head2 - base2));
+                (1 - t) * (base5 + s * (head5 - base5)) + t * (base3 + s * (head3 - base3));
             // March out from the metacarpals' plane (inside the hand) to the first outside
             // sample: the palm's own surface, not a thumb lying over it.
             if (skin->value(on) >= 0) continue;

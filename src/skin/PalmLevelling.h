@@ -24,19 +24,21 @@ struct LevellingOptions {
 /// raised along its normal by w times the height (mm, when positive) at which the plane fitted by
 /// weighted least squares to its neighbours (weights (1 - d^2 / R^2)^2, the point itself
 /// included; at least 6 of them) lies above it, options.iterations times, by at most w times
-/// options.maxFillMm in all, and less at the border of its neighbourhood (their centroid 0.2-0.35
+/// options.maxFillMm in all, and less at the border of its neighbourhood (their centroid 0.15-0.25
 /// R from it), where a convex surface's plane would lie above it; its normal then turns by w
-/// towards that plane's normal. Points of
-/// weight 0 stay where they are and only serve as neighbours. A point on a convex or flat patch
-/// is not raised; one in a groove narrower than about R is. Outputs: fillMm (>= 0, one per
-/// point, the distance each moved along its normal) and levelledNormals (unit).
+/// towards that plane's normal. Points of weight 0 stay where they are and only serve as
+/// neighbours. A point on a convex or flat patch is not raised; one in a groove narrower than
+/// about R is. Outputs: fillMm (>= 0, one per point, the distance each moved along its normal)
+/// and levelledNormals (unit). Throws handvdb::Error when the inputs' lengths differ.
 void levelPoints(const std::vector<Vec3>& positionsMm, const std::vector<Vec3>& normals,
                  const std::vector<double>& weights, const LevellingOptions& options,
                  std::vector<double>& fillMm, std::vector<Vec3>& levelledNormals);
 
 /// @brief Levels the palm's palmar skin of rig at rest and fixes the result to the bones: the
-/// rest pose's kept control points of the palm's regions (metacarpals, eminences, wrist: chain
-/// 0) are levelled (levelPoints, default options), each weighted by how palmar it is
+/// rest pose's kept control points of the palm's blend group (skinBlendGroup 0: the metacarpals
+/// of digits 2-5, the hypothenar and the wrist; the thumb's metacarpal and the thenar, clipped at
+/// the index, are not) are levelled (levelPoints, default options), each weighted by how palmar
+/// it is
 /// (skinPalmarShare against its region bone's palmar axis; dorsal points only serve as
 /// neighbours), and each point's fill and levelled normal (in its bone's frame) are stored in
 /// rig.skin.points (levelFillMm, levelledNormalBone; zero for the others). Every frame then
