@@ -2,6 +2,7 @@
 
 #include "core/Error.h"
 #include "skeleton/Pose.h"
+#include "skin/SkinField.h"
 #include "skin/SkinPoints.h"
 #include "skin/SkinRegions.h"
 
@@ -16,18 +17,18 @@ namespace handvdb {
 namespace {
 
 // A point whose neighbours' weighted centroid lies farther than kOneSidedStart of the radius
-// from it (in its tangent plane) is at the border of its neighbourhood (where the palm's group
-// ends), and is raised the less, not at all from kOneSidedEnd on: the plane through neighbours
-// to one side of a convex surface passes above the point (by 0.26 mm at a corner of a patch of
-// a 40 mm sphere). On a 3 mm grid with R = 12 mm the share is 0.32 at a corner, 0.22 on a
-// straight border, 0.10 one row in and 0.03 two rows in.
+// from it (skinOneSidedness: tangential to their mean normal) is at the border of its neighbourhood
+// (where the palm's group ends), and is raised the less, not at all from kOneSidedEnd on: the plane
+// through neighbours to one side of a convex surface passes above the point (by 0.26 mm at a corner
+// of a patch of a 40 mm sphere). On a 3 mm grid with R = 12 mm the share is 0.32 at a corner, 0.22
+// on a straight border, 0.10 one row in and 0.03 two rows in.
 constexpr double kOneSidedStart = 0.15;
 constexpr double kOneSidedEnd = 0.25;
 
 struct NeighbourPlane {
     double heightMm = 0;        ///< the plane's height above the point along its normal
     Vec3 normal = Vec3::Zero(); ///< the plane's unit normal
-    double centroidShare = 0;   ///< the neighbours' centroid offset / the radius
+    double oneSidedness = 0;    ///< skinOneSidedness of the neighbours
 };
 
 // The plane fitted to the neighbours of point `centre`; false when fewer than 6 neighbours fit
@@ -42,6 +43,7 @@ bool neighbourPlane(const std::vector<Vec3>& positions, const std::vector<Vec3>&
     // points are visited: the palm has a few hundred.
     Eigen::Matrix3d lhs = Eigen::Matrix3d::Zero();
     Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    SkinRegionField::NeighbourMoments moments;
     int count = 0;
     for (size_t j = 0; j < positions.size(); ++j) {
         const Vec3 d = positions[j] - x;
@@ -51,6 +53,9 @@ bool neighbourPlane(const std::vector<Vec3>& positions, const std::vector<Vec3>&
         const Eigen::Vector3d row(1.0, d.dot(u), d.dot(v));
         lhs += w * row * row.transpose();
         rhs += w * d.dot(n) * row;
+        moments.weight += w;
+        moments.offset += w * d;
+        moments.normal += w * normals[j];
         ++count;
     }
     if (count < 6) return false;
@@ -58,8 +63,7 @@ bool neighbourPlane(const std::vector<Vec3>& positions, const std::vector<Vec3>&
     if (!plane.allFinite()) return false;
     out.heightMm = plane[0];
     out.normal = (n - plane[1] * u - plane[2] * v).normalized();
-    // lhs(0, 1..2) are the weighted sums of the tangent offsets, lhs(0, 0) of the weights.
-    out.centroidShare = std::hypot(lhs(0, 1), lhs(0, 2)) / lhs(0, 0) / options.radiusMm;
+    out.oneSidedness = skinOneSidedness(moments, options.radiusMm);
     return true;
 }
 
@@ -80,7 +84,7 @@ void levelPoints(const std::vector<Vec3>& positionsMm, const std::vector<Vec3>& 
         tbb::parallel_for(size_t(0), n, [&](size_t i) {
             NeighbourPlane plane;
             if (weights[i] <= 0.0 || !neighbourPlane(positions, normals, i, options, plane)) return;
-            const double inside = 1.0 - smoothStep((plane.centroidShare - kOneSidedStart) /
+            const double inside = 1.0 - smoothStep((plane.oneSidedness - kOneSidedStart) /
                                                    (kOneSidedEnd - kOneSidedStart));
             const double room = weights[i] * options.maxFillMm - fillMm[i];
             step[i] = std::clamp(inside * weights[i] * plane.heightMm, 0.0, std::max(room, 0.0));
