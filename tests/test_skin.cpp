@@ -652,12 +652,10 @@ TEST(Skin, ThicknessAtControlPointsBuiltinHand) {
 TEST(Skin, ThicknessAtControlPointsMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
-    // 18 of 1,761 since session 32 (17 before): the palm's levelled normals move the middle
-    // finger's fit at the index-middle palmar web, and its point at (26.9, -335.5, 23.4) mm now
-    // reads 0.52 mm inside the skin. Fading the levelling out within 12 mm of the digits' points
-    // keeps it at 17, but leaves the distal palm unlevelled (docs/skin.md, Known limits,
-    // "Thickness").
-    expectThickness(myohandSkinRig(dir), 1.0, "MyoHand", 18.5 / 1761.0);
+    // 13 of 1,761 since session 33's levelling of the digits (18 in session 32, 17 in 31): the
+    // rest are at the fingers' palmar webs and the middle knuckle's back, where the palm's
+    // group and two digits' meet (docs/skin.md, Known limits, "Thickness").
+    expectThickness(myohandSkinRig(dir), 1.0, "MyoHand", 13.5 / 1761.0);
 }
 
 // The skin's Euler characteristic by OpenVDB's LevelSetMeasure (the curvature integral over the
@@ -1030,13 +1028,22 @@ void expectNoCreaseAtTheMinimumThickness(const Rig& rig, size_t allowedOver30,
                  "degrees within 0.5 mm at "
               << over30 << " (at most " << largest << " at " << turns.points[worst].transpose()
               << " mm)\n";
+    EXPECT_GT(near, 0u) << what << ": the skin meets the minimum layer nowhere, nothing measured";
     EXPECT_LE(over30, allowedOver30) << what;
     EXPECT_LT(largest, allowedLargest) << what;
 }
 
 TEST(Skin, NoCreaseAtTheMinimumThickness) {
     if (test::sanitizedRun()) GTEST_SKIP() << "Release suite only (about 10^6 skin evaluations)";
-    expectNoCreaseAtTheMinimumThickness(builtinRig(), 0, 60.0, "built-in");
+    // Since the digits are levelled (session 33) the built-in rest skin comes within 1.25 mm of
+    // the organs nowhere; without the levelling it does at a few vertices, where the smooth
+    // minimum is checked.
+    Rig unlevelled = builtinRig();
+    for (SkinControlPoint& cp : unlevelled.skin.points) {
+        cp.levelFillMm = 0;
+        cp.levelledNormalBone = Vec3::Zero();
+    }
+    expectNoCreaseAtTheMinimumThickness(unlevelled, 0, 60.0, "built-in, unlevelled");
 }
 
 TEST(Skin, NoCreaseAtTheMinimumThicknessMyoHand) {

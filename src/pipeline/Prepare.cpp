@@ -8,8 +8,8 @@
 #include "organs/DefaultAnatomy.h"
 #include "pipeline/OrganFields.h"
 #include "skeleton/DefaultHand.h"
-#include "skin/PalmLevelling.h"
 #include "skin/SkinBinding.h"
+#include "skin/SkinLevelling.h"
 
 #include <cmath>
 
@@ -54,7 +54,7 @@ PreparedRig prepareRig(const PrepareOptions& options) {
         const auto internal =
             skinInternalField(out.rig, worldFromBone(out.rig, restPose(out.rig)), 4.0);
         out.rig.skin = bindSkin(out.rig, internal, internal->organs().front());
-        levelPalmarSkin(*internal, out.rig);
+        levelSkin(*internal, out.rig);
         // The built-in anatomy's tendons start at most 55 mm up the forearm; over a longer one
         // the skin has only the bones to follow (docs/skin.md, Known limits).
         const bool builtinAnatomy = options.myohandTendons.empty() && options.anatomy == "builtin";

@@ -43,9 +43,10 @@ struct SkinControlPoint {
     uint32_t region = 0;
     int bone = -1;
     Vec3 posBoneMm = Vec3::Zero();
-    /// Palm levelling (skin/PalmLevelling, fixed at rest): how far (mm) the point moves out
+    /// The levelling (skin/SkinLevelling, fixed at rest): how far (mm) the point moves out
     /// beyond its thickness, and its normal in the bone's frame (zero: the internal structure's
-    /// normal). Both zero off the palm's palmar side.
+    /// normal). Both zero where nothing is levelled (the palm's back, the webs' palmar side,
+    /// points not kept at rest).
     double levelFillMm = 0;
     Vec3 levelledNormalBone = Vec3::Zero();
 };

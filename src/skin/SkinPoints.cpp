@@ -21,6 +21,20 @@ constexpr double kExposureFraction = 0.8;
 // outside meets no other part of the structure (of its own digit, for a finger) deeper than this
 // (mm): the skin bridges the grooves.
 constexpr double kBridgeIntrusionMm = 2.0;
+
+// Shortens lengthMm so that from + lengthMm n stays on digit `chain`'s side of the mid-surface to
+// the other digits (bisection on the way out); true when it was shortened.
+bool clipAtContact(const DigitBoneFields& digits, int chain, const Vec3& from, const Vec3& n,
+                   double& lengthMm) {
+    if (digitContactValue(digits, chain, from + lengthMm * n) <= 0) return false;
+    double lo = 0, hi = lengthMm;
+    for (int it = 0; it < 20; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (digitContactValue(digits, chain, from + mid * n) > 0 ? hi : lo) = mid;
+    }
+    lengthMm = lo;
+    return true;
+}
 } // namespace
 
 DigitBoneFields digitBoneFields(const Rig& rig, const OrganField& bones) {
@@ -70,16 +84,8 @@ PlacedSkinPoint placeSkinPoint(const SkinRegion& region, const SkinThickness& th
     const Vec3 n = g.normalized();
     const Vec3 palmar = worldFromBone[size_t(region.bone)].linear() * Vec3::UnitY();
     double s = skinThicknessMm(thickness, n.dot(palmar));
-    // Contact: stop at the mid-surface to the other digits (bisection on the way out).
-    if (region.chain > 0 && digitContactValue(digits, region.chain, q + s * n) > 0) {
-        double lo = 0, hi = s;
-        for (int it = 0; it < 20; ++it) {
-            const double mid = 0.5 * (lo + hi);
-            (digitContactValue(digits, region.chain, q + mid * n) > 0 ? hi : lo) = mid;
-        }
-        s = lo;
-        out.contact = true;
-    }
+    // Contact: stop at the mid-surface to the other digits.
+    if (region.chain > 0 && clipAtContact(digits, region.chain, q, n, s)) out.contact = true;
     out.surfaceMm = q;
     out.positionMm = q + s * n;
     out.normal = n;
@@ -94,10 +100,14 @@ PlacedSkinPoint placeSkinPoint(const SkinRegion& region, const SkinThickness& th
     const bool otherDigit =
         region.chain > 0 && !inWeb && digitContactValue(digits, region.chain, ball) > 0;
     if (!otherDigit) out.kept = out.kept && internal.value(ball) >= bridge - kBridgeIntrusionMm;
-    // The palm's levelling, fixed at rest (PalmLevelling): past the exposure test, which is the
-    // structure's.
-    out.positionMm += point.levelFillMm * n;
-    out.thicknessMm += point.levelFillMm;
+    // The levelling, fixed at rest (SkinLevelling): past the exposure test, which is the
+    // structure's, and for a digit no farther than the mid-surface to the others.
+    double fill = point.levelFillMm;
+    if (fill > 0 && region.chain > 0 &&
+        clipAtContact(digits, region.chain, out.positionMm, n, fill))
+        out.contact = true;
+    out.positionMm += fill * n;
+    out.thicknessMm += fill;
     if (point.levelledNormalBone.squaredNorm() > 0)
         out.normal = worldFromBone[size_t(bone)].linear() * point.levelledNormalBone;
     return out;

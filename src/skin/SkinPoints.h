@@ -47,7 +47,8 @@ struct PlacedSkinPoint {
 };
 
 /// @brief Places every control point of rig.skin for the pose given by worldFromBone, each with
-/// its skinPointThicknesses and its palm levelling (SkinControlPoint::levelFillMm).
+/// its skinPointThicknesses and its levelling (SkinControlPoint::levelFillMm; a digit's fill
+/// stops at the mid-surface to the other digits).
 std::vector<PlacedSkinPoint> placeSkinPoints(const Rig& rig,
                                              const std::vector<Rigid>& worldFromBone,
                                              const InternalField& internal,

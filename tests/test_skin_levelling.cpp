@@ -1,18 +1,20 @@
-// The palm's levelling (skin/PalmLevelling): analytic patches (flat, convex, grooved, tilted
-// normals), its caps and weights, and on both hands the palm's palmar relief with and without it.
+// The skin's levelling (skin/SkinLevelling): analytic patches (flat, convex, grooved, tilted
+// normals; a cylinder for the digits' quadric), its caps and weights, and on both hands the
+// palm's palmar relief and the fingers' with and without it.
 #include "TestUtil.h"
 
 #include "core/Error.h"
 #include "pipeline/OrganFields.h"
 #include "pipeline/Prepare.h"
 #include "skeleton/Pose.h"
-#include "skin/PalmLevelling.h"
+#include "skin/SkinLevelling.h"
 #include "skin/SkinRegions.h"
 
 #include <Eigen/Cholesky>
 #include <gtest/gtest.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <random>
@@ -48,7 +50,7 @@ double angleDegrees(const Vec3& a, const Vec3& b) {
 
 } // namespace
 
-TEST(PalmLevelling, FlatPatchIsUntouched) {
+TEST(SkinLevelling, FlatPatchIsUntouched) {
     const Patch p = gridPatch(4.0, 24.0, [](double, double) { return 0.0; });
     std::vector<double> fill;
     std::vector<Vec3> normals;
@@ -60,7 +62,7 @@ TEST(PalmLevelling, FlatPatchIsUntouched) {
     }
 }
 
-TEST(PalmLevelling, ConvexPatchIsNotRaised) {
+TEST(SkinLevelling, ConvexPatchIsNotRaised) {
     // A cap of a sphere of 40 mm (about the palm's curvature across the knuckles), radial normals.
     const double radius = 40.0;
     Patch p;
@@ -83,7 +85,7 @@ TEST(PalmLevelling, ConvexPatchIsNotRaised) {
     }
 }
 
-TEST(PalmLevelling, AGrooveIsFilledAndNothingIsLowered) {
+TEST(SkinLevelling, AGrooveIsFilledAndNothingIsLowered) {
     // One point 1 mm below a flat patch: raised back onto it; its neighbours see a plane below
     // them and stay.
     Patch p = gridPatch(4.0, 24.0, [](double, double) { return 0.0; });
@@ -123,7 +125,7 @@ TEST(PalmLevelling, AGrooveIsFilledAndNothingIsLowered) {
     EXPECT_LT(highAfter - lowAfter, 0.5 * (highBefore - lowBefore));
 }
 
-TEST(PalmLevelling, NormalsTurnToTheNeighboursPlane) {
+TEST(SkinLevelling, NormalsTurnToTheNeighboursPlane) {
     // A flat patch whose normals lean by up to 25 degrees (a tendon's sides): each interior
     // point's normal becomes the plane's.
     Patch p = gridPatch(3.0, 24.0, [](double, double) { return 0.0; });
@@ -142,7 +144,7 @@ TEST(PalmLevelling, NormalsTurnToTheNeighboursPlane) {
     }
 }
 
-TEST(PalmLevelling, WeightsAndTheCap) {
+TEST(SkinLevelling, WeightsAndTheCap) {
     // A point 5 mm down a flat patch is raised by the cap, 3 mm; with weight 0.5 by half of it and
     // its normal turns halfway; with weight 0 it stays, and only serves as a neighbour.
     for (double weight : {1.0, 0.5, 0.0}) {
@@ -170,6 +172,67 @@ TEST(PalmLevelling, WeightsAndTheCap) {
     std::vector<double> fill;
     std::vector<Vec3> normals;
     EXPECT_THROW(levelPoints({Vec3::Zero()}, {}, {1.0}, LevellingOptions(), fill, normals), Error);
+}
+
+TEST(SkinLevelling, TheQuadricKeepsARoundSectionAndFillsItsGroove) {
+    // A cylinder of radius 8 mm (a finger), points every 2.5 mm, radial normals; optionally a
+    // groove along it at angle 0, `depthMm` deep and 1.5 mm wide (Gaussian): a tendon's side.
+    const double radius = 8.0, spacing = 2.5;
+    const int around = int(2.0 * M_PI * radius / spacing);
+    auto cylinder = [&](double depthMm) {
+        Patch p;
+        for (double z = -30.0; z <= 30.0 + 1e-9; z += spacing)
+            for (int j = 0; j < around; ++j) {
+                const double angle = 2.0 * M_PI * j / around;
+                const double arc = radius * std::remainder(angle, 2.0 * M_PI);
+                const Vec3 n(std::cos(angle), std::sin(angle), 0.0);
+                const double r = radius - depthMm * std::exp(-arc * arc / (2.0 * 1.5 * 1.5));
+                p.positions.push_back(r * n + Vec3(0, 0, z));
+                p.normals.push_back(n);
+                p.weights.push_back(1.0);
+            }
+        return p;
+    };
+    const LevellingOptions options = digitLevellingOptions();
+    ASSERT_TRUE(options.quadric);
+    std::vector<double> fill, plainFill;
+    std::vector<Vec3> normals;
+    const Patch plain = cylinder(0.0);
+    levelPoints(plain.positions, plain.normals, plain.weights, options, plainFill, normals);
+    // The plain cylinder: every point raised alike (the quadric's bias on a round section,
+    // documented as 0.36 mm: its quartic term), its normals radial; a plane, lying below
+    // convex neighbours, raises none.
+    double lowest = 1e9, highest = -1e9;
+    for (size_t i = 0; i < plainFill.size(); ++i) {
+        if (std::abs(plain.positions[i].z()) > 10.0) continue; // whole neighbourhoods
+        lowest = std::min(lowest, plainFill[i]), highest = std::max(highest, plainFill[i]);
+        EXPECT_LT(angleDegrees(normals[i], plain.normals[i]), 0.5) << i;
+    }
+    std::cout << "cylinder of 8 mm: raised by " << lowest << "-" << highest << " mm\n";
+    EXPECT_LT(highest - lowest, 0.01);
+    EXPECT_GT(lowest, 0.3);
+    EXPECT_LT(highest, 0.4);
+    LevellingOptions plane = options;
+    plane.quadric = false;
+    std::vector<double> planeFill;
+    levelPoints(plain.positions, plain.normals, plain.weights, plane, planeFill, normals);
+    size_t middle = 0;
+    for (size_t i = 0; i < plain.positions.size(); ++i)
+        if (std::abs(plain.positions[i].z()) < 1e-9) middle = i;
+    EXPECT_EQ(planeFill[middle], 0.0);
+    // The groove, 0.8 mm deep: its floor is raised by at least 0.3 mm more than the plain
+    // section's points, its rims by less than 0.1 mm more.
+    const Patch grooved = cylinder(0.8);
+    levelPoints(grooved.positions, grooved.normals, grooved.weights, options, fill, normals);
+    for (size_t i = 0; i < fill.size(); ++i) {
+        if (std::abs(grooved.positions[i].z()) > 10.0) continue;
+        const double angle = std::atan2(grooved.normals[i].y(), grooved.normals[i].x());
+        if (std::abs(angle) < 1e-9) {
+            EXPECT_GT(fill[i] - plainFill[i], 0.3) << i;
+        } else if (std::abs(angle) > 1.0) {
+            EXPECT_LT(fill[i] - plainFill[i], 0.1) << i;
+        }
+    }
 }
 
 namespace {
@@ -256,53 +319,158 @@ double palmRoughnessMm(const Rig& rig) {
     return std::sqrt(sum2 / double(count));
 }
 
-void expectLevelPalm(const Rig& rig, const char* what) {
-    // Where the levelling applies: the palm's group, its palmar side.
-    size_t levelled = 0;
+// The skin of the fingers' proximal and middle phalanges (digits 2-5) around each bone's axis
+// (rest pose, from its rotation centre to its child's), sampled from the skin's function every
+// mm along 20-80 % of the bone and every 5 degrees around it: the RMS of each radius (mm) minus
+// the plane fitted to the samples around it with Gaussian weights (sigma 3 mm, along the axis
+// and the arc), and the radii's mean.
+struct FingerRelief {
+    double roughnessMm = NAN, meanRadiusMm = NAN;
+};
+FingerRelief fingerRelief(const Rig& rig) {
+    const auto organs = organFields(rig, restPose(rig));
+    const OrganField* skin = nullptr;
+    for (const auto& [name, field] : organs)
+        if (name == "skin") skin = &field;
+    EXPECT_TRUE(skin);
+    if (!skin) return {};
+    const double sigmaMm = 3.0;
+    const int around = 72;
+    double sum2 = 0, radii = 0;
+    size_t count = 0;
+    for (size_t b = 0; b < rig.bones.size(); ++b) {
+        const RigBone& bone = rig.bones[b];
+        if (bone.kind != BoneKind::Phalanx || bone.digit < 2) continue;
+        const auto child = std::find_if(rig.bones.begin(), rig.bones.end(),
+                                        [&](const RigBone& c) { return c.parent == int(b); });
+        if (child == rig.bones.end()) continue; // the distal phalanx
+        const Vec3 base = bone.rotationCenterMm;
+        const double length = (child->rotationCenterMm - base).norm();
+        const Vec3 axis = (child->rotationCenterMm - base) / length;
+        const Vec3 u = axis.unitOrthogonal(), v = axis.cross(u);
+        const int along = int(0.6 * length);
+        std::vector<double> radius(size_t(along) * around, NAN);
+        tbb::parallel_for(0, along, [&](int i) {
+            const Vec3 centre = base + (0.2 + 0.6 * i / (along - 1.0)) * length * axis;
+            if (skin->value(centre) >= 0) return;
+            for (int j = 0; j < around; ++j) {
+                const double angle = 2.0 * M_PI * j / around;
+                const Vec3 d = std::cos(angle) * u + std::sin(angle) * v;
+                // The first crossing outward past 4 mm (a phalanx's shaft is narrower).
+                if (skin->value(centre + 4.0 * d) >= 0) continue;
+                for (double h = 4.5; h < 20.0; h += 0.5) {
+                    if (skin->value(centre + h * d) < 0) continue;
+                    double lo = h - 0.5, hi = h;
+                    for (int k = 0; k < 14; ++k) {
+                        const double mid = 0.5 * (lo + hi);
+                        (skin->value(centre + mid * d) < 0 ? lo : hi) = mid;
+                    }
+                    radius[size_t(i) * around + j] = 0.5 * (lo + hi);
+                    break;
+                }
+            }
+        });
+        double mean = 0;
+        size_t n = 0;
+        for (double r : radius)
+            if (!std::isnan(r)) mean += r, ++n;
+        if (n == 0) continue;
+        mean /= double(n);
+        const double arcMm = 2.0 * M_PI * mean / around;
+        const int reachAlong = int(2.5 * sigmaMm), reachAround = int(2.5 * sigmaMm / arcMm);
+        for (int i = 0; i < along; ++i)
+            for (int j = 0; j < around; ++j) {
+                const double r = radius[size_t(i) * around + j];
+                if (std::isnan(r)) continue;
+                Eigen::Matrix3d lhs = Eigen::Matrix3d::Zero();
+                Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+                for (int a = std::max(-reachAlong, -i); a <= std::min(reachAlong, along - 1 - i);
+                     ++a)
+                    for (int c = -reachAround; c <= reachAround; ++c) {
+                        const double rn =
+                            radius[size_t(i + a) * around + size_t((j + c + around) % around)];
+                        if (std::isnan(rn)) continue;
+                        const double x = a * 1.0, y = c * arcMm;
+                        const double w = std::exp(-(x * x + y * y) / (2 * sigmaMm * sigmaMm));
+                        const Eigen::Vector3d row(1.0, x, y);
+                        lhs += w * row * row.transpose();
+                        rhs += w * rn * row;
+                    }
+                const double residual = r - lhs.ldlt().solve(rhs)[0];
+                sum2 += residual * residual;
+                radii += r;
+                ++count;
+            }
+    }
+    EXPECT_GT(count, 5000u);
+    return {std::sqrt(sum2 / double(count)), radii / double(count)};
+}
+
+// rig with the levelling of blend group 0 (the palm) or of the digits (1-5) undone.
+Rig unlevelled(const Rig& rig, bool palm) {
+    Rig out = rig;
+    for (SkinControlPoint& cp : out.skin.points)
+        if ((skinBlendGroup(out, out.skin.regions[cp.region]) == 0) == palm) {
+            cp.levelFillMm = 0;
+            cp.levelledNormalBone = Vec3::Zero();
+        }
+    return out;
+}
+
+void expectLevelSkin(const Rig& rig, const char* what) {
+    // Where the levelling applies: the palm's group, its palmar side; the digits, all round.
+    size_t palm = 0, digits = 0;
     const std::vector<Rigid> rest = worldFromBone(rig, restPose(rig));
     for (const SkinControlPoint& cp : rig.skin.points) {
         if (cp.levelledNormalBone.squaredNorm() == 0) {
             EXPECT_EQ(cp.levelFillMm, 0.0);
             continue;
         }
-        ++levelled;
         const SkinRegion& region = rig.skin.regions[cp.region];
-        EXPECT_EQ(skinBlendGroup(rig, region), 0) << region.name;
+        const bool inPalm = skinBlendGroup(rig, region) == 0;
+        ++(inPalm ? palm : digits);
         EXPECT_NEAR(cp.levelledNormalBone.norm(), 1.0, 1e-9);
         EXPECT_GE(cp.levelFillMm, 0.0);
-        EXPECT_LE(cp.levelFillMm, LevellingOptions().maxFillMm + 1e-9);
+        EXPECT_LE(cp.levelFillMm,
+                  (inPalm ? palmLevellingOptions() : digitLevellingOptions()).maxFillMm + 1e-9);
+        if (!inPalm) continue;
         const Vec3 palmar = rest[size_t(region.bone)].linear() * Vec3::UnitY();
         // Dorsal points (cosine below -0.35 with the palmar axis) are not levelled; a normal
         // turns by a few tens of degrees at most.
         EXPECT_GT((rest[size_t(cp.bone)].linear() * cp.levelledNormalBone).dot(palmar), -0.6)
             << region.name;
     }
-    EXPECT_GT(levelled, 50u) << what;
-    Rig unlevelled = rig;
-    for (SkinControlPoint& cp : unlevelled.skin.points) {
-        cp.levelFillMm = 0;
-        cp.levelledNormalBone = Vec3::Zero();
-    }
-    const double with = palmRoughnessMm(rig), without = palmRoughnessMm(unlevelled);
-    std::cout << what << ": " << levelled << " points levelled; the palm's palmar roughness "
+    EXPECT_GT(palm, 50u) << what;
+    EXPECT_GT(digits, 300u) << what;
+    const double with = palmRoughnessMm(rig), without = palmRoughnessMm(unlevelled(rig, true));
+    std::cout << what << ": " << palm << " palm points levelled; the palm's palmar roughness "
               << without << " mm without levelling, " << with << " with it\n";
     EXPECT_LT(with, 0.7 * without) << what;
+    const FingerRelief round = fingerRelief(rig), plain = fingerRelief(unlevelled(rig, false));
+    std::cout << what << ": " << digits << " digit points levelled; the fingers' roughness "
+              << plain.roughnessMm << " mm without levelling, " << round.roughnessMm
+              << " with it; their mean radius " << plain.meanRadiusMm << " -> "
+              << round.meanRadiusMm << " mm\n";
+    EXPECT_LT(round.roughnessMm, 0.9 * plain.roughnessMm) << what;
+    // Filled, not inflated: the quadric's bias on a round section is 0.2-0.45 mm.
+    EXPECT_GT(round.meanRadiusMm, plain.meanRadiusMm) << what;
+    EXPECT_LT(round.meanRadiusMm, plain.meanRadiusMm + 0.6) << what;
 }
 
 } // namespace
 
-TEST(PalmLevelling, ThePalmIsLevelBuiltinHand) {
+TEST(SkinLevelling, ThePalmIsLevelAndTheFingersRoundBuiltinHand) {
     PrepareOptions options;
     options.skin = "builtin";
-    expectLevelPalm(prepareRig(options).rig, "built-in");
+    expectLevelSkin(prepareRig(options).rig, "built-in");
 }
 
-TEST(PalmLevelling, ThePalmIsLevelMyoHand) {
+TEST(SkinLevelling, ThePalmIsLevelAndTheFingersRoundMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
     PrepareOptions options;
     options.skeleton = dir + "/bones.obj";
     options.myohandTendons = dir + "/tendons.json";
     options.skin = "builtin";
-    expectLevelPalm(prepareRig(options).rig, "MyoHand");
+    expectLevelSkin(prepareRig(options).rig, "MyoHand");
 }

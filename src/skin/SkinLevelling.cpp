@@ -1,4 +1,4 @@
-#include "skin/PalmLevelling.h"
+#include "skin/SkinLevelling.h"
 
 #include "core/Error.h"
 #include "skeleton/Pose.h"
@@ -24,6 +24,9 @@ namespace {
 // on a straight border, 0.10 one row in and 0.03 two rows in.
 constexpr double kOneSidedStart = 0.15;
 constexpr double kOneSidedEnd = 0.25;
+// A digit's levelling fades in over this length (mm) past its web (skinWebLengthMm), where the
+// palm's skin joins the two fingers'.
+constexpr double kWebFadeMm = 4.0;
 
 struct NeighbourPlane {
     double heightMm = 0;        ///< the plane's height above the point along its normal
@@ -39,10 +42,12 @@ bool neighbourPlane(const std::vector<Vec3>& positions, const std::vector<Vec3>&
     const Vec3& n = normals[centre];
     const Vec3 u = n.unitOrthogonal(), v = n.cross(u);
     const double r2 = options.radiusMm * options.radiusMm;
-    // Height h = a + b u + c v by weighted least squares (the normal equations, 3 x 3). All
-    // points are visited: the palm has a few hundred.
-    Eigen::Matrix3d lhs = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    // Height h = a + b u + c v (+ d u^2 + e u v + f v^2) by weighted least squares (the normal
+    // equations, 3 x 3 or 6 x 6). All points are visited: a group has a few hundred.
+    using Matrix6 = Eigen::Matrix<double, 6, 6>;
+    using Vector6 = Eigen::Matrix<double, 6, 1>;
+    Matrix6 lhs = Matrix6::Zero();
+    Vector6 rhs = Vector6::Zero();
     SkinRegionField::NeighbourMoments moments;
     int count = 0;
     for (size_t j = 0; j < positions.size(); ++j) {
@@ -50,7 +55,9 @@ bool neighbourPlane(const std::vector<Vec3>& positions, const std::vector<Vec3>&
         const double d2 = d.squaredNorm();
         if (d2 >= r2 || normals[j].dot(n) < options.normalCosine) continue;
         const double t = 1.0 - d2 / r2, w = t * t;
-        const Eigen::Vector3d row(1.0, d.dot(u), d.dot(v));
+        const double du = d.dot(u), dv = d.dot(v);
+        Vector6 row;
+        row << 1.0, du, dv, du * du, du * dv, dv * dv;
         lhs += w * row * row.transpose();
         rhs += w * d.dot(n) * row;
         moments.weight += w;
@@ -58,11 +65,16 @@ bool neighbourPlane(const std::vector<Vec3>& positions, const std::vector<Vec3>&
         moments.normal += w * normals[j];
         ++count;
     }
-    if (count < 6) return false;
-    const Eigen::Vector3d plane = lhs.ldlt().solve(rhs);
-    if (!plane.allFinite()) return false;
-    out.heightMm = plane[0];
-    out.normal = (n - plane[1] * u - plane[2] * v).normalized();
+    const int unknowns = options.quadric ? 6 : 3;
+    if (count < 2 * unknowns) return false;
+    Vector6 fit = Vector6::Zero();
+    if (options.quadric)
+        fit = lhs.ldlt().solve(rhs);
+    else
+        fit.head<3>() = lhs.topLeftCorner<3, 3>().ldlt().solve(rhs.head<3>());
+    if (!fit.allFinite()) return false;
+    out.heightMm = fit[0];
+    out.normal = (n - fit[1] * u - fit[2] * v).normalized();
     out.oneSidedness = skinOneSidedness(moments, options.radiusMm);
     return true;
 }
@@ -102,7 +114,19 @@ void levelPoints(const std::vector<Vec3>& positionsMm, const std::vector<Vec3>& 
     });
 }
 
-void levelPalmarSkin(const InternalField& restInternal, Rig& rig) {
+LevellingOptions palmLevellingOptions() {
+    return LevellingOptions();
+}
+
+LevellingOptions digitLevellingOptions() {
+    LevellingOptions options;
+    options.radiusMm = 16.0;
+    options.maxFillMm = 2.0;
+    options.quadric = true;
+    return options;
+}
+
+void levelSkin(const InternalField& restInternal, Rig& rig) {
     for (SkinControlPoint& cp : rig.skin.points) {
         cp.levelFillMm = 0;
         cp.levelledNormalBone = Vec3::Zero();
@@ -110,26 +134,45 @@ void levelPalmarSkin(const InternalField& restInternal, Rig& rig) {
     const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
     const std::vector<PlacedSkinPoint> placed = placeSkinPoints(
         rig, world, restInternal, digitBoneFields(rig, restInternal.organs().front()));
-    std::vector<size_t> palm;
-    std::vector<Vec3> positions, normals;
-    std::vector<double> weights;
-    for (size_t i = 0; i < placed.size(); ++i) {
-        const SkinRegion& region = rig.skin.regions.at(rig.skin.points[i].region);
-        if (!placed[i].kept || skinBlendGroup(rig, region) != 0) continue;
-        const Vec3 palmar = world.at(size_t(region.bone)).linear() * Vec3::UnitY();
-        palm.push_back(i);
-        positions.push_back(placed[i].positionMm);
-        normals.push_back(placed[i].normal);
-        weights.push_back(skinPalmarShare(placed[i].normal.dot(palmar)));
-    }
-    std::vector<double> fill;
-    std::vector<Vec3> levelled;
-    levelPoints(positions, normals, weights, LevellingOptions(), fill, levelled);
-    for (size_t k = 0; k < palm.size(); ++k) {
-        if (weights[k] <= 0) continue;
-        SkinControlPoint& cp = rig.skin.points[palm[k]];
-        cp.levelFillMm = fill[k];
-        cp.levelledNormalBone = world[size_t(cp.bone)].linear().transpose() * levelled[k];
+    std::vector<int> groups(placed.size(), -1);
+    for (size_t i = 0; i < placed.size(); ++i)
+        if (placed[i].kept)
+            groups[i] = skinBlendGroup(rig, rig.skin.regions.at(rig.skin.points[i].region));
+    for (int group = 0; group < SkinPrimitive::kGroups; ++group) {
+        std::vector<size_t> members;
+        std::vector<Vec3> positions, normals;
+        std::vector<double> weights;
+        for (size_t i = 0; i < placed.size(); ++i) {
+            if (groups[i] != group) continue;
+            members.push_back(i);
+            positions.push_back(placed[i].positionMm);
+            normals.push_back(placed[i].normal);
+            // The palm's back is not levelled: only its palmar side lies on a fat pad.
+            const SkinRegion& region = rig.skin.regions[rig.skin.points[i].region];
+            const Vec3 palmar = world.at(size_t(region.bone)).linear() * Vec3::UnitY();
+            double weight = 1.0;
+            if (group == 0) {
+                weight = skinPalmarShare(placed[i].normal.dot(palmar));
+            } else {
+                const SkinControlPoint& cp = rig.skin.points[i];
+                const double web = skinWebLengthMm(rig, region);
+                if (web > 0 && cp.bone == region.bone)
+                    weight = std::max(smoothStep((cp.posBoneMm.x() - web) / kWebFadeMm),
+                                      1.0 - skinPalmarShare(placed[i].normal.dot(palmar)));
+            }
+            weights.push_back(weight);
+        }
+        if (members.empty()) continue;
+        std::vector<double> fill;
+        std::vector<Vec3> levelled;
+        levelPoints(positions, normals, weights,
+                    group == 0 ? palmLevellingOptions() : digitLevellingOptions(), fill, levelled);
+        for (size_t k = 0; k < members.size(); ++k) {
+            if (weights[k] <= 0) continue;
+            SkinControlPoint& cp = rig.skin.points[members[k]];
+            cp.levelFillMm = fill[k];
+            cp.levelledNormalBone = world[size_t(cp.bone)].linear().transpose() * levelled[k];
+        }
     }
 }
 
