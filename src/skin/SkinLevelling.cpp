@@ -147,13 +147,15 @@ void levelSkin(const InternalField& restInternal, Rig& rig) {
             members.push_back(i);
             positions.push_back(placed[i].positionMm);
             normals.push_back(placed[i].normal);
-            // The palm's back is not levelled: only its palmar side lies on a fat pad.
             const SkinRegion& region = rig.skin.regions[rig.skin.points[i].region];
             const Vec3 palmar = world.at(size_t(region.bone)).linear() * Vec3::UnitY();
             double weight = 1.0;
             if (group == 0) {
+                // The palm's back is not levelled: only its palmar side lies on a fat pad.
                 weight = skinPalmarShare(placed[i].normal.dot(palmar));
             } else {
+                // Nor a web's palmar side, where the palm's skin and two digits' meet: raised
+                // there, the digits' stood out past the palm's (a crevice at the web's bottom).
                 const SkinControlPoint& cp = rig.skin.points[i];
                 const double web = skinWebLengthMm(rig, region);
                 if (web > 0 && cp.bone == region.bone)
