@@ -14,6 +14,7 @@
 #include "polygonize/MarchingTetrahedra.h"
 #include "render/DemoScene.h"
 #include "skin/SkinField.h"
+#include "skin/SkinLevelling.h"
 #include "skin/SkinPoints.h"
 #include "skin/SkinRegions.h"
 #include "volume/LevelSetPieces.h"
@@ -1040,10 +1041,7 @@ TEST(Skin, NoCreaseAtTheMinimumThickness) {
     // the organs nowhere; without the levelling it does at a few vertices, where the smooth
     // minimum is checked.
     Rig unlevelled = builtinRig();
-    for (SkinControlPoint& cp : unlevelled.skin.points) {
-        cp.levelFillMm = 0;
-        cp.levelledNormalBone = Vec3::Zero();
-    }
+    clearSkinLevelling(unlevelled);
     expectNoCreaseAtTheMinimumThickness(unlevelled, 0, 60.0, "built-in, unlevelled");
 }
 

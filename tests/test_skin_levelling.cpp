@@ -237,16 +237,79 @@ TEST(SkinLevelling, TheQuadricKeepsARoundSectionAndFillsItsGroove) {
 
 namespace {
 
+// The skin among organs (null without one).
+const OrganField* skinOf(const std::vector<std::pair<std::string, OrganField>>& organs) {
+    for (const auto& [name, field] : organs)
+        if (name == "skin") return &field;
+    return nullptr;
+}
+
+// Distance (mm) from `from` along unit `dir` to the skin's first crossing from inside to outside
+// past startMm: marched in 0.5 mm steps up to endMm, then bisected 14 times; NAN when the skin is
+// not inside at startMm or no crossing comes before endMm.
+double firstCrossingMm(const OrganField& skin, const Vec3& from, const Vec3& dir, double startMm,
+                       double endMm) {
+    const double stepMm = 0.5;
+    if (skin.value(from + startMm * dir) >= 0) return NAN;
+    for (double h = startMm + stepMm; h < endMm; h += stepMm) {
+        if (skin.value(from + h * dir) < 0) continue;
+        double lo = h - stepMm, hi = h; // inside at lo, outside at hi
+        for (int k = 0; k < 14; ++k) {
+            const double mid = 0.5 * (lo + hi);
+            (skin.value(from + mid * dir) < 0 ? lo : hi) = mid;
+        }
+        return 0.5 * (lo + hi);
+    }
+    return NAN;
+}
+
+// A rows x cols grid of samples (row-major, NAN where missing; rowStepMm / colStepMm apart),
+// each against the plane fitted by Gaussian weights (sigma mm) to the samples within
+// rowReach / colReach cells of it (a plane, not a mean, so that a border, seen from one side,
+// reads no slope); the columns wrap around with wrapCols. Adds each sample's squared residual
+// and its value to sum2 and sum, and counts them.
+struct Residuals {
+    double sum2 = 0, sum = 0;
+    size_t count = 0;
+};
+void addLocalPlaneResiduals(const std::vector<double>& grid, int rows, int cols, double rowStepMm,
+                            double colStepMm, double sigmaMm, int rowReach, int colReach,
+                            bool wrapCols, Residuals& out) {
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) {
+            const double value = grid[size_t(r) * cols + c];
+            if (std::isnan(value)) continue;
+            Eigen::Matrix3d lhs = Eigen::Matrix3d::Zero();
+            Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+            for (int a = std::max(-rowReach, -r); a <= std::min(rowReach, rows - 1 - r); ++a)
+                for (int b = -colReach; b <= colReach; ++b) {
+                    int col = c + b;
+                    if (wrapCols)
+                        col = (col + cols) % cols;
+                    else if (col < 0 || col >= cols)
+                        continue;
+                    const double neighbour = grid[size_t(r + a) * cols + col];
+                    if (std::isnan(neighbour)) continue;
+                    const double x = a * rowStepMm, y = b * colStepMm;
+                    const double w = std::exp(-(x * x + y * y) / (2 * sigmaMm * sigmaMm));
+                    const Eigen::Vector3d row(1.0, x, y);
+                    lhs += w * row * row.transpose();
+                    rhs += w * neighbour * row;
+                }
+            const double residual = value - lhs.ldlt().solve(rhs)[0];
+            out.sum2 += residual * residual;
+            out.sum += value;
+            ++out.count;
+        }
+}
+
 // Roughness of the palm's palmar skin (mm): the RMS of the skin's height along the palmar axis
 // minus a plane fitted to it with Gaussian weights (sigma 4 mm), over the quadrilateral of the 3rd
 // and 5th metacarpals from 25 % to 85 % of their length, sampled every mm from the skin's function
 // (rest pose).
 double palmRoughnessMm(const Rig& rig) {
-    const Pose pose = restPose(rig);
-    const auto organs = organFields(rig, pose);
-    const OrganField* skin = nullptr;
-    for (const auto& [name, field] : organs)
-        if (name == "skin") skin = &field;
+    const auto organs = organFields(rig, restPose(rig));
+    const OrganField* skin = skinOf(organs);
     EXPECT_TRUE(skin);
     if (!skin) return NAN;
     // A metacarpal's base and head: its rotation centre and its proximal phalanx's.
@@ -275,48 +338,16 @@ double palmRoughnessMm(const Rig& rig) {
             const double s = 0.25 + 0.6 * i / (nu - 1.0), t = j / (nv - 1.0);
             const Vec3 on =
                 (1 - t) * (base5 + s * (head5 - base5)) + t * (base3 + s * (head3 - base3));
-            // March out from the metacarpals' plane (inside the hand) to the first outside
-            // sample: the palm's own surface, not a thumb lying over it.
-            if (skin->value(on) >= 0) continue;
-            for (double h = 0.5; h < 60.0; h += 0.5) {
-                if (skin->value(on + h * palmar) < 0) continue;
-                double lo = h - 0.5, hi = h; // inside at lo, outside at hi
-                for (int k = 0; k < 14; ++k) {
-                    const double mid = 0.5 * (lo + hi);
-                    (skin->value(on + mid * palmar) < 0 ? lo : hi) = mid;
-                }
-                height[size_t(j) * nu + i] = 0.5 * (lo + hi);
-                break;
-            }
+            // Out from the metacarpals' plane (inside the hand) to the first outside sample:
+            // the palm's own surface, not a thumb lying over it.
+            height[size_t(j) * nu + i] = firstCrossingMm(*skin, on, palmar, 0.0, 60.0);
         }
     });
-    // Each sample against the plane fitted to the samples around it with Gaussian weights (a
-    // plane, not a mean, so that the grid's borders, seen from one side, read no slope).
     const int reach = int(2.0 * sigmaMm / stepMm);
-    double sum2 = 0;
-    size_t count = 0;
-    for (int j = 0; j < nv; ++j)
-        for (int i = 0; i < nu; ++i) {
-            const double h = height[size_t(j) * nu + i];
-            if (std::isnan(h)) continue;
-            Eigen::Matrix3d lhs = Eigen::Matrix3d::Zero();
-            Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-            for (int b = std::max(-reach, -j); b <= std::min(reach, nv - 1 - j); ++b)
-                for (int a = std::max(-reach, -i); a <= std::min(reach, nu - 1 - i); ++a) {
-                    const double hn = height[size_t(j + b) * nu + (i + a)];
-                    if (std::isnan(hn)) continue;
-                    const double w =
-                        std::exp(-(a * a + b * b) * stepMm * stepMm / (2 * sigmaMm * sigmaMm));
-                    const Eigen::Vector3d row(1.0, a * stepMm, b * stepMm);
-                    lhs += w * row * row.transpose();
-                    rhs += w * hn * row;
-                }
-            const double residual = h - lhs.ldlt().solve(rhs)[0];
-            sum2 += residual * residual;
-            ++count;
-        }
-    EXPECT_GT(count, 300u);
-    return std::sqrt(sum2 / double(count));
+    Residuals residuals;
+    addLocalPlaneResiduals(height, nv, nu, stepMm, stepMm, sigmaMm, reach, reach, false, residuals);
+    EXPECT_GT(residuals.count, 300u);
+    return std::sqrt(residuals.sum2 / double(residuals.count));
 }
 
 // The skin of the fingers' proximal and middle phalanges (digits 2-5) around each bone's axis
@@ -329,15 +360,12 @@ struct FingerRelief {
 };
 FingerRelief fingerRelief(const Rig& rig) {
     const auto organs = organFields(rig, restPose(rig));
-    const OrganField* skin = nullptr;
-    for (const auto& [name, field] : organs)
-        if (name == "skin") skin = &field;
+    const OrganField* skin = skinOf(organs);
     EXPECT_TRUE(skin);
     if (!skin) return {};
     const double sigmaMm = 3.0;
     const int around = 72;
-    double sum2 = 0, radii = 0;
-    size_t count = 0;
+    Residuals residuals;
     for (size_t b = 0; b < rig.bones.size(); ++b) {
         const RigBone& bone = rig.bones[b];
         if (bone.kind != BoneKind::Phalanx || bone.digit < 2) continue;
@@ -357,17 +385,7 @@ FingerRelief fingerRelief(const Rig& rig) {
                 const double angle = 2.0 * M_PI * j / around;
                 const Vec3 d = std::cos(angle) * u + std::sin(angle) * v;
                 // The first crossing outward past 4 mm (a phalanx's shaft is narrower).
-                if (skin->value(centre + 4.0 * d) >= 0) continue;
-                for (double h = 4.5; h < 20.0; h += 0.5) {
-                    if (skin->value(centre + h * d) < 0) continue;
-                    double lo = h - 0.5, hi = h;
-                    for (int k = 0; k < 14; ++k) {
-                        const double mid = 0.5 * (lo + hi);
-                        (skin->value(centre + mid * d) < 0 ? lo : hi) = mid;
-                    }
-                    radius[size_t(i) * around + j] = 0.5 * (lo + hi);
-                    break;
-                }
+                radius[size_t(i) * around + j] = firstCrossingMm(*skin, centre, d, 4.0, 20.0);
             }
         });
         double mean = 0;
@@ -377,33 +395,12 @@ FingerRelief fingerRelief(const Rig& rig) {
         if (n == 0) continue;
         mean /= double(n);
         const double arcMm = 2.0 * M_PI * mean / around;
-        const int reachAlong = int(2.5 * sigmaMm), reachAround = int(2.5 * sigmaMm / arcMm);
-        for (int i = 0; i < along; ++i)
-            for (int j = 0; j < around; ++j) {
-                const double r = radius[size_t(i) * around + j];
-                if (std::isnan(r)) continue;
-                Eigen::Matrix3d lhs = Eigen::Matrix3d::Zero();
-                Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-                for (int a = std::max(-reachAlong, -i); a <= std::min(reachAlong, along - 1 - i);
-                     ++a)
-                    for (int c = -reachAround; c <= reachAround; ++c) {
-                        const double rn =
-                            radius[size_t(i + a) * around + size_t((j + c + around) % around)];
-                        if (std::isnan(rn)) continue;
-                        const double x = a * 1.0, y = c * arcMm;
-                        const double w = std::exp(-(x * x + y * y) / (2 * sigmaMm * sigmaMm));
-                        const Eigen::Vector3d row(1.0, x, y);
-                        lhs += w * row * row.transpose();
-                        rhs += w * rn * row;
-                    }
-                const double residual = r - lhs.ldlt().solve(rhs)[0];
-                sum2 += residual * residual;
-                radii += r;
-                ++count;
-            }
+        addLocalPlaneResiduals(radius, along, around, 1.0, arcMm, sigmaMm, int(2.5 * sigmaMm),
+                               int(2.5 * sigmaMm / arcMm), true, residuals);
     }
-    EXPECT_GT(count, 5000u);
-    return {std::sqrt(sum2 / double(count)), radii / double(count)};
+    EXPECT_GT(residuals.count, 5000u);
+    return {std::sqrt(residuals.sum2 / double(residuals.count)),
+            residuals.sum / double(residuals.count)};
 }
 
 // rig with the levelling of blend group 0 (the palm) or of the digits (1-5) undone.

@@ -28,16 +28,16 @@ constexpr double kOneSidedEnd = 0.25;
 // palm's skin joins the two fingers'.
 constexpr double kWebFadeMm = 4.0;
 
-struct NeighbourPlane {
-    double heightMm = 0;        ///< the plane's height above the point along its normal
-    Vec3 normal = Vec3::Zero(); ///< the plane's unit normal
+struct NeighbourFit {
+    double heightMm = 0;        ///< the fit's height above the point along its normal
+    Vec3 normal = Vec3::Zero(); ///< the fit's unit normal at the point
     double oneSidedness = 0;    ///< skinOneSidedness of the neighbours
 };
 
-// The plane fitted to the neighbours of point `centre`; false when fewer than 6 neighbours fit
-// it.
-bool neighbourPlane(const std::vector<Vec3>& positions, const std::vector<Vec3>& normals,
-                    size_t centre, const LevellingOptions& options, NeighbourPlane& out) {
+// The plane (options.quadric: the quadric) fitted to the neighbours of point `centre`; false when
+// fewer than twice its unknowns' count of neighbours fit it.
+bool neighbourFit(const std::vector<Vec3>& positions, const std::vector<Vec3>& normals,
+                  size_t centre, const LevellingOptions& options, NeighbourFit& out) {
     const Vec3& x = positions[centre];
     const Vec3& n = normals[centre];
     const Vec3 u = n.unitOrthogonal(), v = n.cross(u);
@@ -94,12 +94,12 @@ void levelPoints(const std::vector<Vec3>& positionsMm, const std::vector<Vec3>& 
     for (int it = 0; it < options.iterations; ++it) {
         std::vector<double> step(n, 0.0);
         tbb::parallel_for(size_t(0), n, [&](size_t i) {
-            NeighbourPlane plane;
-            if (weights[i] <= 0.0 || !neighbourPlane(positions, normals, i, options, plane)) return;
-            const double inside = 1.0 - smoothStep((plane.oneSidedness - kOneSidedStart) /
+            NeighbourFit fit;
+            if (weights[i] <= 0.0 || !neighbourFit(positions, normals, i, options, fit)) return;
+            const double inside = 1.0 - smoothStep((fit.oneSidedness - kOneSidedStart) /
                                                    (kOneSidedEnd - kOneSidedStart));
             const double room = weights[i] * options.maxFillMm - fillMm[i];
-            step[i] = std::clamp(inside * weights[i] * plane.heightMm, 0.0, std::max(room, 0.0));
+            step[i] = std::clamp(inside * weights[i] * fit.heightMm, 0.0, std::max(room, 0.0));
         });
         for (size_t i = 0; i < n; ++i) {
             positions[i] += step[i] * normals[i];
@@ -108,9 +108,9 @@ void levelPoints(const std::vector<Vec3>& positionsMm, const std::vector<Vec3>& 
     }
     levelledNormals = normals;
     tbb::parallel_for(size_t(0), n, [&](size_t i) {
-        NeighbourPlane plane;
-        if (weights[i] <= 0.0 || !neighbourPlane(positions, normals, i, options, plane)) return;
-        levelledNormals[i] = (normals[i] + weights[i] * (plane.normal - normals[i])).normalized();
+        NeighbourFit fit;
+        if (weights[i] <= 0.0 || !neighbourFit(positions, normals, i, options, fit)) return;
+        levelledNormals[i] = (normals[i] + weights[i] * (fit.normal - normals[i])).normalized();
     });
 }
 
@@ -126,11 +126,15 @@ LevellingOptions digitLevellingOptions() {
     return options;
 }
 
-void levelSkin(const InternalField& restInternal, Rig& rig) {
+void clearSkinLevelling(Rig& rig) {
     for (SkinControlPoint& cp : rig.skin.points) {
         cp.levelFillMm = 0;
         cp.levelledNormalBone = Vec3::Zero();
     }
+}
+
+void levelSkin(const InternalField& restInternal, Rig& rig) {
+    clearSkinLevelling(rig);
     const std::vector<Rigid> world = worldFromBone(rig, restPose(rig));
     const std::vector<PlacedSkinPoint> placed = placeSkinPoints(
         rig, world, restInternal, digitBoneFields(rig, restInternal.organs().front()));

@@ -63,4 +63,8 @@ LevellingOptions digitLevellingOptions();
 /// restInternal: the rest pose's internal structure (world mm; its first organ the bones).
 void levelSkin(const InternalField& restInternal, Rig& rig);
 
+/// @brief Undoes levelSkin: every control point of rig without fill and with the internal
+/// structure's normal (as a rig from before session 32 loads).
+void clearSkinLevelling(Rig& rig);
+
 } // namespace handvdb
