@@ -647,17 +647,19 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what,
 }
 
 TEST(Skin, ThicknessAtControlPointsBuiltinHand) {
-    // 2 of 1,312 since session 31 (3 for part of session 33, 6 in session 30).
-    expectThickness(builtinRig(), 1.0, "built-in", 4.5 / 1312.0);
+    // None of 1,312 since session 34's correction after the union (2 since session 31, 3 for
+    // part of session 33, 6 in session 30).
+    expectThickness(builtinRig(), 1.0, "built-in", 0.0);
 }
 
 TEST(Skin, ThicknessAtControlPointsMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
-    // 13 of 1,761 since session 33's levelling of the digits (18 in session 32, 17 in 31): the
-    // rest are at the fingers' palmar webs and the middle knuckle's back, where the palm's
-    // group and two digits' meet (docs/skin.md, Known limits, "Thickness").
-    expectThickness(myohandSkinRig(dir), 1.0, "MyoHand", 13.5 / 1761.0);
+    // 1 of 1,761 since session 34's correction after the union (13 since session 33's levelling
+    // of the digits, 18 in session 32): beside the little finger's base, in the channel to the
+    // ring finger that the grid closes as a thin tunnel (docs/skin.md, Known limits,
+    // "Thickness").
+    expectThickness(myohandSkinRig(dir), 1.0, "MyoHand", 1.5 / 1761.0);
 }
 
 // The skin's Euler characteristic by OpenVDB's LevelSetMeasure (the curvature integral over the
@@ -734,6 +736,42 @@ PosedSkin posedSkin(const Rig& rig, const Pose& pose) {
 }
 PosedSkin restSkin(const Rig& rig) {
     return posedSkin(rig, restPose(rig));
+}
+
+// The smooth unions between groups lift the skin over points the groups themselves pass
+// through: at the fingers' palmar webs the palm's group and two digits' are one surface there,
+// and the digits' union lifted it by its full 0.5 mm; beside a neighbouring finger by 0.2-0.3 mm
+// (before session 34, 17 built-in and 27 MyoHand points lay more than 0.25 mm inside the
+// function, 8 of MyoHand's by 0.47-0.50). The union's own correction (SkinPrimitive, after the
+// union) takes every point it buries by more than 0.2 mm back onto the skin: by the function
+// itself, no kept point away from contact lies more than 0.25 mm inside the skin.
+void expectNoPointBuriedByTheUnion(const Rig& rig, const std::string& what) {
+    const PosedSkin rest = restSkin(rig);
+    const std::vector<PlacedSkinPoint> placed = placeSkinPoints(
+        rig, rest.world, *rest.internal, digitBoneFields(rig, rest.internal->organs().front()));
+    size_t checked = 0, buried = 0;
+    double deepest = 0;
+    for (const PlacedSkinPoint& p : placed) {
+        if (!p.kept || p.contact) continue;
+        ++checked;
+        const double v = rest.skin.value(p.positionMm);
+        deepest = std::min(deepest, v);
+        buried += v < -0.25;
+    }
+    std::cout << what << ": of " << checked << " control points, " << buried
+              << " more than 0.25 mm inside the skin's function (deepest " << deepest << " mm)\n";
+    EXPECT_GT(checked, 1000u) << what;
+    EXPECT_EQ(buried, 0u) << what;
+}
+
+TEST(Skin, TheUnionBuriesNoControlPointBuiltinHand) {
+    expectNoPointBuriedByTheUnion(builtinRig(), "built-in");
+}
+
+TEST(Skin, TheUnionBuriesNoControlPointMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    expectNoPointBuriedByTheUnion(myohandSkinRig(dir), "MyoHand");
 }
 
 // Distance (mm) from p (inside the skin) along the unit d to the skin's first crossing: 0.1 mm

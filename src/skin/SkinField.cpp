@@ -126,6 +126,16 @@ constexpr double kPassThroughBesideDigitOutwardMm = 0.3;
 // the point's own group shows. Deeper than this a point lies under the other group proper (a
 // fingertip on the palm in a fist).
 constexpr double kCoverMaxMm = 2.0;
+// After the union: where the groups pass through a point but their smooth unions lift the skin
+// over it, the joined value is corrected at every point it buries by more than this (mm), by at
+// most kPassThroughMaxMm, and held at the other points within the correction's radius: a dimple
+// over those points alone. At the proximal phalanges' palmar webs the palm's group and two
+// digits' are one surface and the digits' union lifted the skin by its full 0.5 mm; beside a
+// neighbouring finger 0.5-0.8 mm away by 0.2-0.3 mm (33 built-in and 36 MyoHand points at rest).
+// Shallower lifts are left: there the union fills the cleft between two fingers whose skins
+// nearly touch. With 0.3 mm, 1 / 2 points stayed inside the skin by more than half a voxel
+// (docs/skin.md, The function, "Through the points after the union").
+constexpr double kUnionPassThroughMinMm = 0.2;
 // A digit's group ends over the palm by fading onto the palm's surface (SkinPrimitive::value).
 // Without it the group kept its own surface until its weight met eps, then fell to the fallback
 // within about 0.7 mm: where a finger's skin stood proud of the palm's it ended in a cliff (the
@@ -548,7 +558,10 @@ double SkinPrimitive::value(const Vec3& p) const {
         }
     }
     double v = b.weighted(0) ? std::min({b.group[0], digitsValue, webValue}) : digitsValue;
-    if (v >= OrganField::kFarOutside) v = b.minLayer;
+    if (v >= OrganField::kFarOutside)
+        v = b.minLayer;
+    else
+        v -= unionPassThrough_.value(p);
     v = std::max(v, b.inner - maxReachMm_);
     return std::min(v, b.inner - minThicknessMm_);
 }
@@ -587,6 +600,7 @@ bool SkinPrimitive::appendChangedBounds(const FieldPrimitive& earlierPrimitive,
     unmatchedRegions(*earlier, earlierPrints, nowPrints);
     for (int g = 0; g < kGroups; ++g)
         passThrough_[size_t(g)].appendChangedBounds(earlier->passThrough_[size_t(g)], out);
+    unionPassThrough_.appendChangedBounds(earlier->unionPassThrough_, out);
     // Outside its bounds the primitive is not read at all.
     appendBoxDifference(bounds_, earlier->bounds_, out);
     appendBoxDifference(earlier->bounds_, bounds_, out);
@@ -606,6 +620,42 @@ const SkinFitCache::Entry* SkinFitCache::find(size_t region) const {
 void SkinFitCache::store(size_t region, Entry entry) {
     entries_[region] = std::move(entry);
 }
+
+namespace {
+
+// The correction after the union (kUnionPassThroughMinMm): misses at the kept points the joined
+// skin buries by more than kUnionPassThroughMinMm (not at contact, where the skin stops at the
+// mid-surface), zero at the kept points within radiusMm of one of them; empty where none is.
+SkinPassThrough unionPassThrough(const SkinPrimitive& skin,
+                                 const std::vector<PlacedSkinPoint>& placed,
+                                 const std::vector<uint32_t>& kept, double radiusMm) {
+    std::vector<double> values(kept.size());
+    tbb::parallel_for(size_t(0), kept.size(),
+                      [&](size_t k) { values[k] = skin.value(placed[kept[k]].positionMm); });
+    auto isBuried = [&](size_t k) {
+        return !placed[kept[k]].contact && values[k] < -kUnionPassThroughMinMm;
+    };
+    std::vector<Vec3> buried;
+    for (size_t k = 0; k < kept.size(); ++k)
+        if (isBuried(k)) buried.push_back(placed[kept[k]].positionMm);
+    if (buried.empty()) return SkinPassThrough();
+    std::vector<Vec3> positions;
+    std::vector<double> misses;
+    std::vector<uint32_t> ids;
+    for (size_t k = 0; k < kept.size(); ++k) {
+        const Vec3& x = placed[kept[k]].positionMm;
+        const bool near = std::any_of(buried.begin(), buried.end(), [&](const Vec3& b) {
+            return (b - x).squaredNorm() < radiusMm * radiusMm;
+        });
+        if (!near) continue; // a buried point is near itself
+        positions.push_back(x);
+        misses.push_back(isBuried(k) ? std::max(values[k], -kPassThroughMaxMm) : 0.0);
+        ids.push_back(kept[k]);
+    }
+    return SkinPassThrough(std::move(positions), misses, std::move(ids), radiusMm);
+}
+
+} // namespace
 
 OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
                      std::shared_ptr<const InternalField> internal, const OrganField& bones,
@@ -763,6 +813,8 @@ OrganField skinField(const Rig& rig, const std::vector<Rigid>& worldFromBone,
         primitive->setPassThrough(g, SkinPassThrough(std::move(positions), groupMisses,
                                                      std::move(ids), kPassThroughRadiusMm));
     }
+    primitive->setUnionPassThrough(
+        unionPassThrough(*primitive, placed, kept, kPassThroughRadiusMm));
     OrganField field("skin", {primitive});
     field.setSurfacePoints(std::move(seeds));
     // One closed skin per hand: specks the blend makes beside it, and cavities where no region

@@ -180,6 +180,14 @@ class SkinPrimitive : public FieldPrimitive {
         passThrough_.at(size_t(group)) = std::move(passThrough);
     }
 
+    /// The correction subtracted from the joined value (after the union, before the reach and
+    /// the minimum thickness): where the groups' smooth unions lift the skin over points the
+    /// groups themselves pass through. Made from value() at the points, so set it after the
+    /// groups' (setPassThrough).
+    void setUnionPassThrough(SkinPassThrough passThrough) {
+        unionPassThrough_ = std::move(passThrough);
+    }
+
     /// The regions, in the rig's order.
     const std::vector<SkinRegionField>& regions() const { return regions_; }
     /// 1 among a digit group's points (1-5) and in gaps between them, fading to 0 where they
@@ -204,6 +212,7 @@ class SkinPrimitive : public FieldPrimitive {
 
     std::vector<SkinRegionField> regions_;
     std::array<SkinPassThrough, kGroups> passThrough_;
+    SkinPassThrough unionPassThrough_; // after the union
     std::shared_ptr<const InternalField> internal_;
     std::vector<int> boneDigits_;
     double minThicknessMm_, maxReachMm_;
