@@ -303,11 +303,11 @@ void addLocalPlaneResiduals(const std::vector<double>& grid, int rows, int cols,
         }
 }
 
-// Roughness of the palm's palmar skin (mm): the RMS of the skin's height along the palmar axis
-// minus a plane fitted to it with Gaussian weights (sigma 4 mm), over the quadrilateral of the 3rd
-// and 5th metacarpals from 25 % to 85 % of their length, sampled every mm from the skin's function
-// (rest pose).
-double palmRoughnessMm(const Rig& rig) {
+// Roughness of the palm's skin on one side (mm): the RMS of the skin's height along that side's
+// axis (palmar, or with dorsal the back's) minus a plane fitted to it with Gaussian weights
+// (sigma 4 mm), over the quadrilateral of two metacarpals (digits `from` and 5) between
+// fractions s0 and s1 of their length, sampled every mm from the skin's function (rest pose).
+double palmSideRoughnessMm(const Rig& rig, bool dorsal, int from, double s0, double s1) {
     const auto organs = organFields(rig, restPose(rig));
     const OrganField* skin = skinOf(organs);
     EXPECT_TRUE(skin);
@@ -323,24 +323,22 @@ double palmRoughnessMm(const Rig& rig) {
                 head = bone.rotationCenterMm;
         }
     };
-    // Between the 3rd and 5th metacarpals: the thenar eminence, which is not levelled, lies over
-    // the 2nd's proximal half on MyoHand (the valley between them reads as roughness).
-    Vec3 base3, head3, base5, head5;
-    ends(3, base3, head3);
+    Vec3 baseA, headA, base5, head5;
+    ends(from, baseA, headA);
     ends(5, base5, head5);
-    const Vec3 palmar = rig.hand.palmar.normalized();
+    const Vec3 out = (dorsal ? -1.0 : 1.0) * rig.hand.palmar.normalized();
     const double stepMm = 1.0, sigmaMm = 4.0;
-    const int nu = int((head3 - base3).norm() * 0.6 / stepMm),
-              nv = int((base3 - base5).norm() / stepMm);
+    const int nu = int((headA - baseA).norm() * (s1 - s0) / stepMm),
+              nv = int((baseA - base5).norm() / stepMm);
     std::vector<double> height(size_t(nu) * nv, NAN);
     tbb::parallel_for(0, nv, [&](int j) {
         for (int i = 0; i < nu; ++i) {
-            const double s = 0.25 + 0.6 * i / (nu - 1.0), t = j / (nv - 1.0);
+            const double s = s0 + (s1 - s0) * i / (nu - 1.0), t = j / (nv - 1.0);
             const Vec3 on =
-                (1 - t) * (base5 + s * (head5 - base5)) + t * (base3 + s * (head3 - base3));
+                (1 - t) * (base5 + s * (head5 - base5)) + t * (baseA + s * (headA - baseA));
             // Out from the metacarpals' plane (inside the hand) to the first outside sample:
             // the palm's own surface, not a thumb lying over it.
-            height[size_t(j) * nu + i] = firstCrossingMm(*skin, on, palmar, 0.0, 60.0);
+            height[size_t(j) * nu + i] = firstCrossingMm(*skin, on, out, 0.0, 60.0);
         }
     });
     const int reach = int(2.0 * sigmaMm / stepMm);
@@ -348,6 +346,18 @@ double palmRoughnessMm(const Rig& rig) {
     addLocalPlaneResiduals(height, nv, nu, stepMm, stepMm, sigmaMm, reach, reach, false, residuals);
     EXPECT_GT(residuals.count, 300u);
     return std::sqrt(residuals.sum2 / double(residuals.count));
+}
+
+// The palm's palmar side between the 3rd and 5th metacarpals, 25-85 % of their length: the
+// thenar eminence, which is not levelled, lies over the 2nd's proximal half on MyoHand (the
+// valley between them reads as roughness).
+double palmRoughnessMm(const Rig& rig) {
+    return palmSideRoughnessMm(rig, false, 3, 0.25, 0.85);
+}
+
+// The back of the hand between the 2nd and 5th metacarpals, 10-90 % of their length.
+double backRoughnessMm(const Rig& rig) {
+    return palmSideRoughnessMm(rig, true, 2, 0.1, 0.9);
 }
 
 // The skin of the fingers' proximal and middle phalanges (digits 2-5) around each bone's axis
@@ -415,8 +425,8 @@ Rig unlevelled(const Rig& rig, bool palm) {
 }
 
 void expectLevelSkin(const Rig& rig, const char* what) {
-    // Where the levelling applies: the palm's group, its palmar side; the digits, all round.
-    size_t palm = 0, digits = 0;
+    // Where the levelling applies: the palm's group (its back by half), the digits all round.
+    size_t palm = 0, back = 0, digits = 0;
     const std::vector<Rigid> rest = worldFromBone(rig, restPose(rig));
     for (const SkinControlPoint& cp : rig.skin.points) {
         if (cp.levelledNormalBone.squaredNorm() == 0) {
@@ -430,19 +440,24 @@ void expectLevelSkin(const Rig& rig, const char* what) {
         EXPECT_GE(cp.levelFillMm, 0.0);
         EXPECT_LE(cp.levelFillMm,
                   (inPalm ? palmLevellingOptions() : digitLevellingOptions()).maxFillMm + 1e-9);
-        if (!inPalm) continue;
         const Vec3 palmar = rest[size_t(region.bone)].linear() * Vec3::UnitY();
-        // Dorsal points (cosine below -0.35 with the palmar axis) are not levelled; a normal
-        // turns by a few tens of degrees at most.
-        EXPECT_GT((rest[size_t(cp.bone)].linear() * cp.levelledNormalBone).dot(palmar), -0.6)
-            << region.name;
+        back +=
+            inPalm && (rest[size_t(cp.bone)].linear() * cp.levelledNormalBone).dot(palmar) < -0.35;
     }
     EXPECT_GT(palm, 50u) << what;
+    EXPECT_GT(back, 50u) << what;
     EXPECT_GT(digits, 300u) << what;
     const double with = palmRoughnessMm(rig), without = palmRoughnessMm(unlevelled(rig, true));
     std::cout << what << ": " << palm << " palm points levelled; the palm's palmar roughness "
               << without << " mm without levelling, " << with << " with it\n";
     EXPECT_LT(with, 0.7 * without) << what;
+    // The back by half: its roughness falls by 40 % built-in, 15 % MyoHand (whose extensor
+    // tendons stand higher); in full by 58 % and 26 %.
+    const double backWith = backRoughnessMm(rig),
+                 backWithout = backRoughnessMm(unlevelled(rig, true));
+    std::cout << what << ": " << back << " of them on the back; its roughness " << backWithout
+              << " mm without levelling, " << backWith << " with it\n";
+    EXPECT_LT(backWith, 0.9 * backWithout) << what;
     const FingerRelief round = fingerRelief(rig), plain = fingerRelief(unlevelled(rig, false));
     std::cout << what << ": " << digits << " digit points levelled; the fingers' roughness "
               << plain.roughnessMm << " mm without levelling, " << round.roughnessMm

@@ -27,6 +27,13 @@ constexpr double kOneSidedEnd = 0.25;
 // A digit's levelling fades in over this length (mm) past its web (skinWebLengthMm), where the
 // palm's skin joins the two fingers'.
 constexpr double kWebFadeMm = 4.0;
+// The back of the hand and wrist (the palm's group, dorsal side) is levelled by this share of
+// the palmar side's: its skin is thin and loose, and in a lean hand the extensor tendons show
+// through it as low ridges, but not the lumps between the control points and over the carpals.
+// A dorsal point fills at most half its groove's depth (1.5 mm) and turns its normal halfway.
+// The back's roughness (SkinLevelling tests) falls 0.59 -> 0.35 mm built-in, 0.92 -> 0.78
+// MyoHand; levelled in full, 0.25 / 0.68, the tendons no longer show (docs/skin.md, Thickness).
+constexpr double kBackLevelShare = 0.5;
 
 struct NeighbourFit {
     double heightMm = 0;        ///< the fit's height above the point along its normal
@@ -155,8 +162,9 @@ void levelSkin(const InternalField& restInternal, Rig& rig) {
             const Vec3 palmar = world.at(size_t(region.bone)).linear() * Vec3::UnitY();
             double weight = 1.0;
             if (group == 0) {
-                // The palm's back is not levelled: only its palmar side lies on a fat pad.
-                weight = skinPalmarShare(placed[i].normal.dot(palmar));
+                // Only the palm's palmar side lies on a fat pad; its back is levelled by half.
+                const double palmarShare = skinPalmarShare(placed[i].normal.dot(palmar));
+                weight = palmarShare + kBackLevelShare * (1.0 - palmarShare);
             } else {
                 // Nor a web's palmar side, where the palm's skin and two digits' meet: raised
                 // there, the digits' stood out past the palm's (a crevice at the web's bottom).

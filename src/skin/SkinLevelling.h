@@ -3,9 +3,10 @@
 /// @brief The skin does not follow every relief of the structure under it: in the palm its fat
 /// pad and the palmar aponeurosis bridge the flexor tendons and the muscles under them; around
 /// the fingers the subcutaneous tissue rounds over the tendons, their bands and the joints'
-/// condyles. At rest, the palm's palmar control points are raised (never lowered) onto the plane
-/// that fits their neighbours, each digit's points onto the quadric that fits theirs, and their
-/// normals turned to that fit's (docs/skin.md, Thickness, "The skin is levelled").
+/// condyles. At rest, the palm's control points are raised (never lowered) onto the plane that
+/// fits their neighbours (on the back of the hand half way), each digit's points onto the
+/// quadric that fits theirs, and their normals turned to that fit's (docs/skin.md, Thickness,
+/// "The skin is levelled").
 
 #include "core/Types.h"
 #include "skeleton/Rig.h"
@@ -51,9 +52,9 @@ LevellingOptions digitLevellingOptions();
 /// @brief Levels the skin of rig at rest and fixes the result to the bones. Of the rest pose's
 /// kept control points (world mm):
 /// - the palm's blend group (skinBlendGroup 0: the metacarpals of digits 2-5, the hypothenar and
-///   the wrist) is levelled with palmLevellingOptions, each point weighted by how palmar it is
-///   (skinPalmarShare against its region bone's palmar axis; dorsal points only serve as
-///   neighbours);
+///   the wrist) is levelled with palmLevellingOptions, each point weighted by how palmar it is:
+///   s + 0.5 (1 - s) with s its skinPalmarShare against its region bone's palmar axis (the back
+///   of the hand by half: its extensor tendons still show);
 /// - each digit's group (1-5: its phalanges; the thumb's with its metacarpal and the thenar) is
 ///   levelled on its own with digitLevellingOptions, every point weighted 1.
 /// Each levelled point's fill and normal (in its bone's frame) are stored in rig.skin.points
