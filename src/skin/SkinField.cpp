@@ -131,11 +131,18 @@ constexpr double kCoverMaxMm = 2.0;
 // most kPassThroughMaxMm, and held at the other points within the correction's radius: a dimple
 // over those points alone. At the proximal phalanges' palmar webs the palm's group and two
 // digits' are one surface and the digits' union lifted the skin by its full 0.5 mm; beside a
-// neighbouring finger 0.5-0.8 mm away by 0.2-0.3 mm (33 built-in and 36 MyoHand points at rest).
-// Shallower lifts are left: there the union fills the cleft between two fingers whose skins
-// nearly touch. With 0.3 mm, 1 / 2 points stayed inside the skin by more than half a voxel
-// (docs/skin.md, The function, "Through the points after the union").
+// neighbouring finger 0.5-0.8 mm away by 0.2-0.3 mm (33 built-in and 36 MyoHand points at rest
+// buried by more than this). Shallower lifts are left: there the union fills the cleft between
+// two fingers whose skins nearly touch (docs/skin.md, The function, "Through the points after
+// the union").
 constexpr double kUnionPassThroughMinMm = 0.2;
+// ... but only where the groups the union joins there are one surface: their gradients within
+// acos 0.9 of each other (fading to none at acos 0.5; skinJoinedGroupsCosine). Where they cross
+// at an angle, the union's lift is the fillet of a concave corner (the notch between MyoHand's
+// index and middle knuckles, a web's bottom), and taking it back onto a point in the corner
+// deepened the notch into a pit and creased MyoHand's index-middle palmar web (64 degrees).
+constexpr double kUnionParallelCosLo = 0.5;
+constexpr double kUnionParallelCosHi = 0.9;
 // A digit's group ends over the palm by fading onto the palm's surface (SkinPrimitive::value).
 // Without it the group kept its own surface until its weight met eps, then fell to the fallback
 // within about 0.7 mm: where a finger's skin stood proud of the palm's it ended in a cliff (the
@@ -621,6 +628,36 @@ void SkinFitCache::store(size_t region, Entry entry) {
     entries_[region] = std::move(entry);
 }
 
+double skinJoinedGroupsCosine(const SkinPrimitive& skin, const Vec3& p) {
+    constexpr double h = 0.05;
+    const std::array<double, SkinPrimitive::kGroups> atP = skin.groupValues(p);
+    std::array<Vec3, SkinPrimitive::kGroups> gradients;
+    std::array<bool, SkinPrimitive::kGroups> near;
+    for (int g = 0; g < SkinPrimitive::kGroups; ++g)
+        near[size_t(g)] = std::abs(atP[size_t(g)]) < kDigitUnionBlendMm;
+    for (int a = 0; a < 3; ++a) {
+        Vec3 d = Vec3::Zero();
+        d[a] = h;
+        const std::array<double, SkinPrimitive::kGroups> plus = skin.groupValues(p + d),
+                                                         minus = skin.groupValues(p - d);
+        for (int g = 0; g < SkinPrimitive::kGroups; ++g) {
+            // a group whose weight ends within h has no gradient here
+            near[size_t(g)] = near[size_t(g)] && plus[size_t(g)] < OrganField::kFarOutside &&
+                              minus[size_t(g)] < OrganField::kFarOutside;
+            gradients[size_t(g)][a] = (plus[size_t(g)] - minus[size_t(g)]) / (2 * h);
+        }
+    }
+    std::vector<Vec3> joined;
+    for (int g = 0; g < SkinPrimitive::kGroups; ++g)
+        if (near[size_t(g)] && gradients[size_t(g)].squaredNorm() > 1e-12)
+            joined.push_back(gradients[size_t(g)].normalized());
+    double cosine = 1.0;
+    for (size_t a = 0; a < joined.size(); ++a)
+        for (size_t b = a + 1; b < joined.size(); ++b)
+            cosine = std::min(cosine, joined[a].dot(joined[b]));
+    return cosine;
+}
+
 namespace {
 
 // The correction after the union (kUnionPassThroughMinMm): misses at the kept points the joined
@@ -629,12 +666,16 @@ namespace {
 SkinPassThrough unionPassThrough(const SkinPrimitive& skin,
                                  const std::vector<PlacedSkinPoint>& placed,
                                  const std::vector<uint32_t>& kept, double radiusMm) {
-    std::vector<double> values(kept.size());
-    tbb::parallel_for(size_t(0), kept.size(),
-                      [&](size_t k) { values[k] = skin.value(placed[kept[k]].positionMm); });
-    auto isBuried = [&](size_t k) {
-        return !placed[kept[k]].contact && values[k] < -kUnionPassThroughMinMm;
-    };
+    // Each point's value, and where it is buried the share of its miss the correction takes.
+    std::vector<double> values(kept.size()), shares(kept.size(), 0.0);
+    tbb::parallel_for(size_t(0), kept.size(), [&](size_t k) {
+        const PlacedSkinPoint& p = placed[kept[k]];
+        values[k] = skin.value(p.positionMm);
+        if (p.contact || values[k] >= -kUnionPassThroughMinMm) return;
+        shares[k] = smoothStep((skinJoinedGroupsCosine(skin, p.positionMm) - kUnionParallelCosLo) /
+                               (kUnionParallelCosHi - kUnionParallelCosLo));
+    });
+    auto isBuried = [&](size_t k) { return shares[k] > 0.0; };
     std::vector<Vec3> buried;
     for (size_t k = 0; k < kept.size(); ++k)
         if (isBuried(k)) buried.push_back(placed[kept[k]].positionMm);
@@ -649,7 +690,7 @@ SkinPassThrough unionPassThrough(const SkinPrimitive& skin,
         });
         if (!near) continue; // a buried point is near itself
         positions.push_back(x);
-        misses.push_back(isBuried(k) ? std::max(values[k], -kPassThroughMaxMm) : 0.0);
+        misses.push_back(shares[k] * std::max(values[k], -kPassThroughMaxMm));
         ids.push_back(kept[k]);
     }
     return SkinPassThrough(std::move(positions), misses, std::move(ids), radiusMm);

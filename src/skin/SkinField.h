@@ -219,6 +219,13 @@ class SkinPrimitive : public FieldPrimitive {
     Aabb bounds_;
 };
 
+/// @brief Whether the blend groups that the union joins at p (world mm) are one surface there:
+/// the smallest cosine between the gradients (central differences, 0.05 mm) of the groups
+/// (SkinPrimitive::groupValues) whose value at p is within the digits' union radius (2 mm) of
+/// zero. 1 where they are parallel, less where they cross at an angle (a concave corner, which
+/// the union's lift rounds); 1 with fewer than two such groups.
+double skinJoinedGroupsCosine(const SkinPrimitive& skin, const Vec3& pWorld);
+
 /// @brief Fitted region HRBFs kept between frames. A region whose fit points and normals, in its
 /// own bone's frame, are the same as when it was last fitted (after rounding to 1e-5 mm and 1e-7)
 /// reuses that fit: it moved rigidly, and the kernel is invariant under rigid motion; that result
