@@ -1152,7 +1152,10 @@ TEST(Skin, SoftTissueInTheMinimumLayerMyoHand) {
 // webs, both sides; MyoHand: around the index-middle palmar fold), each moved onto the function,
 // the normal turned by more than 60 degrees within 0.5 mm at 28 of 10,983 (built-in, at most
 // 115) and 92 of 819 (MyoHand, at most 172, the fold); with the union at 12 and 63 (at most
-// 116, the slit at the built-in middle-ring web's back that it leaves, and 120).
+// 116, the slit at the built-in middle-ring web's back that it leaves, and 120). Session 34:
+// 0 and 0 (at most 53 and 39 degrees) since the phalanges' contact clip is a smooth maximum;
+// with the plain one 13 and 0 (96 at the built-in middle-ring web's back, where the ring
+// finger's round base met its clip, and 51).
 void expectWebBottomsWithoutCrevices(const Rig& rig, const Aabb& box, size_t allowedOver60,
                                      double allowedLargest, const std::string& what) {
     const SkinTurns turns = restSkinTurns(rig, 1, box);
@@ -1173,7 +1176,7 @@ TEST(Skin, WebBottomsWithoutCrevices) {
     Aabb box;
     box.expand(Vec3(-12, -352, 5));
     box.expand(Vec3(40, -336, 40));
-    expectWebBottomsWithoutCrevices(builtinRig(), box, 18, 125.0, "built-in");
+    expectWebBottomsWithoutCrevices(builtinRig(), box, 3, 75.0, "built-in");
 }
 
 TEST(Skin, WebBottomsWithoutCrevicesMyoHand) {
@@ -1182,7 +1185,7 @@ TEST(Skin, WebBottomsWithoutCrevicesMyoHand) {
     Aabb box;
     box.expand(Vec3(22, -340, 17));
     box.expand(Vec3(34, -328, 29));
-    expectWebBottomsWithoutCrevices(myohandSkinRig(dir), box, 75, 140.0, "MyoHand");
+    expectWebBottomsWithoutCrevices(myohandSkinRig(dir), box, 3, 70.0, "MyoHand");
 }
 
 // Where a digit's points end over the palm its skin fades onto the palm's instead of ending in

@@ -230,7 +230,7 @@ double skinWebLengthMm(const Rig& rig, const SkinRegion& region) {
 }
 
 double skinContactBlendMm(const SkinRegion& region) {
-    return region.chain > 0 ? 0.0 : 1.0;
+    return region.chain > 0 ? 0.5 : 1.0;
 }
 
 double skinWeightRadiusMm(SkinRegionKind kind) {

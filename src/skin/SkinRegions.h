@@ -97,13 +97,15 @@ double skinBridgeRadiusMm(SkinRegionKind kind);
 double skinWebLengthMm(const Rig& rig, const SkinRegion& region);
 
 /// @brief Radius (mm) of the smooth maximum that clips a digit-group region at the mid-surface to
-/// the other digits (SkinRegionField's contactBlendMm). 0 (a plain maximum) for the phalanges,
-/// whose clip is the flat face where two digits press together: rounded, its rim left slits
-/// between touching fingertips (the built-in index wave's frame 6: two more handles). 1 mm for
-/// the thumb's metacarpal and thenar regions, which meet that mid-surface at an angle across the
-/// first web space and the thenar's ulnar side: a plain maximum cut ridges there (the normal
-/// turned by up to 120 degrees within 0.5 mm on the built-in hand at rest, 93 on MyoHand;
-/// Skin.NoRidgeWhereTheThumbIsClipped).
+/// the other digits (SkinRegionField's contactBlendMm). 0.5 mm for the phalanges, whose clip is
+/// the flat face where two digits press together: a plain maximum creased the webs where a
+/// finger's round base meets that face (the built-in middle-ring web's back, 96 degrees within
+/// 0.5 mm; Skin.WebBottomsWithoutCrevices); 1 mm rounded the face's rim so much that it left
+/// slits between touching fingertips (session 26, before thin tunnels were closed: the built-in
+/// index wave's frame 6, two more handles). 1 mm for the thumb's metacarpal and thenar regions,
+/// which meet that mid-surface at an angle across the first web space and the thenar's ulnar
+/// side: a plain maximum cut ridges there (the normal turned by up to 120 degrees within 0.5 mm
+/// on the built-in hand at rest, 93 on MyoHand; Skin.NoRidgeWhereTheThumbIsClipped).
 double skinContactBlendMm(const SkinRegion& region);
 
 /// @brief Radius (mm) of a control point's weight in its region's blend (SkinField): about two
