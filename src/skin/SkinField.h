@@ -142,12 +142,14 @@ double skinOneSidedness(const SkinRegionField::NeighbourMoments& moments, double
 ///     web(p)     = min_{g<h} m - u_0 (u_g u_h L_gh / 0.5 mm) (m - smoothMinimum(group_0, d_gh,
 ///                  0.5 mm)), d_gh the pair's union, m = min(group_0, d_gh): the palm joins two
 ///                  digits smoothly only where they meet (a web's bottom), not along a knuckle
-///     value(p)   = min( max( min(group_0, digits, web), I - maxReachMm ), F )
+///     value(p)   = min( max( min(group_0, digits, web) - c_u(p), I - maxReachMm ), F )
 ///
 /// with W_g f_g = sum over the group's regions r of w_r f_r, W_g = sum of w_r, F = I(p) -
 /// minThicknessMm, and c_g the group's SkinPassThrough, which moves the group's blend onto the
 /// group's control points (faded with the weight, so that the value stays continuous), and
-/// under the other groups' points it covers by less than 2 mm (skinField). Where a digit's
+/// under the other groups' points it covers by less than 2 mm (skinField); c_u the correction
+/// after the union (setUnionPassThrough), which takes the unions' lift back off the points
+/// where the groups it joins are one surface (skinJoinedGroupsCosine). Where a digit's
 /// points end over the palm (e_g = palm's share x (1 - smoothStep(W_g / 0.5)) x (1 -
 /// edgeFade)), the digit is pulled onto the palm's surface when that lies inside it by less than
 /// 2.5 mm (s(a) = 1 up to 1 mm, 0 from 2.5 mm), so that it ends without a cliff.
