@@ -68,6 +68,12 @@ openvdb::FloatGrid::Ptr gridNamed(const FrameResult& frame, const std::string& n
     return nullptr;
 }
 
+// Where the blend groups the skin's union joins at a point are one surface (their gradients'
+// smallest cosine, skinJoinedGroupsCosine, at least this), the correction after the union takes
+// the union's lift off the point in full; below it the point lies in a concave corner, under the
+// union's fillet.
+constexpr double kOneSurfaceCosine = 0.9;
+
 // A pose's skin function with what it reads (the internal structure must outlive it).
 struct PosedSkin {
     std::vector<Rigid> world;
@@ -635,7 +641,7 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what,
             ++buried;
             // In a concave corner between two groups the union's fillet lies over the point (by
             // the function: the grid may also have closed a sub-voxel channel there).
-            if (skinJoinedGroupsCosine(*restPrimitive, x) < 0.9) {
+            if (skinJoinedGroupsCosine(*restPrimitive, x) < kOneSurfaceCosine) {
                 ++inCorners;
                 deepestInCorner = std::min(deepestInCorner, rest.skin.value(x));
             }
@@ -683,7 +689,7 @@ TEST(Skin, ThicknessAtControlPointsBuiltinHand) {
 TEST(Skin, ThicknessAtControlPointsMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
-    // None of 1,761 off the skin but under a corner's fillet (8, one of them in the ring-little
+    // None of 1,761 off the skin but under a corner's fillet (7, one of them in the ring-little
     // cleft the grid closes) since session 34's correction after the union (13 since session
     // 33's levelling of the digits, 18 in session 32; docs/skin.md, Known limits, "Thickness").
     expectThickness(myohandSkinRig(dir), 1.0, "MyoHand", 0.0);
@@ -754,7 +760,7 @@ TEST(Skin, LevelSetMeasureSeesThePinchsHandle) {
 // (before session 34, 17 built-in and 27 MyoHand points lay more than 0.25 mm inside the
 // function, 8 of MyoHand's by 0.47-0.50). The union's own correction (SkinPrimitive, after the
 // union) takes every point it buries by more than 0.2 mm back onto the skin where the groups
-// are one surface there (skinJoinedGroupsCosine >= 0.9): by the function itself, no such kept
+// are one surface there (kOneSurfaceCosine): by the function itself, no such kept
 // point away from contact lies more than 0.25 mm inside the skin. Where the groups cross at an
 // angle the lift is a concave corner's fillet and stays: at most the union's 0.5 mm (plus the
 // web's 0.125 mm).
@@ -772,7 +778,7 @@ void expectNoPointBuriedByTheUnion(const Rig& rig, const std::string& what) {
         ++checked;
         const double v = rest.skin.value(p.positionMm);
         if (v >= -0.25) continue;
-        if (skinJoinedGroupsCosine(*primitive, p.positionMm) >= 0.9) {
+        if (skinJoinedGroupsCosine(*primitive, p.positionMm) >= kOneSurfaceCosine) {
             ++buried;
             deepest = std::min(deepest, v);
         } else {

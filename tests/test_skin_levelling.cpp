@@ -306,12 +306,9 @@ void addLocalPlaneResiduals(const std::vector<double>& grid, int rows, int cols,
 // Roughness of the palm's skin on one side (mm): the RMS of the skin's height along that side's
 // axis (palmar, or with dorsal the back's) minus a plane fitted to it with Gaussian weights
 // (sigma 4 mm), over the quadrilateral of two metacarpals (digits `from` and 5) between
-// fractions s0 and s1 of their length, sampled every mm from the skin's function (rest pose).
-double palmSideRoughnessMm(const Rig& rig, bool dorsal, int from, double s0, double s1) {
-    const auto organs = organFields(rig, restPose(rig));
-    const OrganField* skin = skinOf(organs);
-    EXPECT_TRUE(skin);
-    if (!skin) return NAN;
+// fractions s0 and s1 of their length, sampled every mm from `skin`, rig's rest-pose skin.
+double palmSideRoughnessMm(const Rig& rig, const OrganField& skin, bool dorsal, int from, double s0,
+                           double s1) {
     // A metacarpal's base and head: its rotation centre and its proximal phalanx's.
     auto ends = [&](int digit, Vec3& base, Vec3& head) {
         for (size_t b = 0; b < rig.bones.size(); ++b) {
@@ -323,7 +320,7 @@ double palmSideRoughnessMm(const Rig& rig, bool dorsal, int from, double s0, dou
                 head = bone.rotationCenterMm;
         }
     };
-    Vec3 baseA, headA, base5, head5;
+    Vec3 baseA = Vec3::Zero(), headA = Vec3::Zero(), base5 = Vec3::Zero(), head5 = Vec3::Zero();
     ends(from, baseA, headA);
     ends(5, base5, head5);
     const Vec3 out = (dorsal ? -1.0 : 1.0) * rig.hand.palmar.normalized();
@@ -338,7 +335,7 @@ double palmSideRoughnessMm(const Rig& rig, bool dorsal, int from, double s0, dou
                 (1 - t) * (base5 + s * (head5 - base5)) + t * (baseA + s * (headA - baseA));
             // Out from the metacarpals' plane (inside the hand) to the first outside sample:
             // the palm's own surface, not a thumb lying over it.
-            height[size_t(j) * nu + i] = firstCrossingMm(*skin, on, out, 0.0, 60.0);
+            height[size_t(j) * nu + i] = firstCrossingMm(skin, on, out, 0.0, 60.0);
         }
     });
     const int reach = int(2.0 * sigmaMm / stepMm);
@@ -351,28 +348,24 @@ double palmSideRoughnessMm(const Rig& rig, bool dorsal, int from, double s0, dou
 // The palm's palmar side between the 3rd and 5th metacarpals, 25-85 % of their length: the
 // thenar eminence, which is not levelled, lies over the 2nd's proximal half on MyoHand (the
 // valley between them reads as roughness).
-double palmRoughnessMm(const Rig& rig) {
-    return palmSideRoughnessMm(rig, false, 3, 0.25, 0.85);
+double palmRoughnessMm(const Rig& rig, const OrganField& skin) {
+    return palmSideRoughnessMm(rig, skin, false, 3, 0.25, 0.85);
 }
 
 // The back of the hand between the 2nd and 5th metacarpals, 10-90 % of their length.
-double backRoughnessMm(const Rig& rig) {
-    return palmSideRoughnessMm(rig, true, 2, 0.1, 0.9);
+double backRoughnessMm(const Rig& rig, const OrganField& skin) {
+    return palmSideRoughnessMm(rig, skin, true, 2, 0.1, 0.9);
 }
 
 // The skin of the fingers' proximal and middle phalanges (digits 2-5) around each bone's axis
-// (rest pose, from its rotation centre to its child's), sampled from the skin's function every
-// mm along 20-80 % of the bone and every 5 degrees around it: the RMS of each radius (mm) minus
-// the plane fitted to the samples around it with Gaussian weights (sigma 3 mm, along the axis
-// and the arc), and the radii's mean.
+// (rest pose, from its rotation centre to its child's), sampled from `skin` (rig's rest-pose
+// skin) every mm along 20-80 % of the bone and every 5 degrees around it: the RMS of each
+// radius (mm) minus the plane fitted to the samples around it with Gaussian weights (sigma
+// 3 mm, along the axis and the arc), and the radii's mean.
 struct FingerRelief {
     double roughnessMm = NAN, meanRadiusMm = NAN;
 };
-FingerRelief fingerRelief(const Rig& rig) {
-    const auto organs = organFields(rig, restPose(rig));
-    const OrganField* skin = skinOf(organs);
-    EXPECT_TRUE(skin);
-    if (!skin) return {};
+FingerRelief fingerRelief(const Rig& rig, const OrganField& skin) {
     const double sigmaMm = 3.0;
     const int around = 72;
     Residuals residuals;
@@ -390,12 +383,12 @@ FingerRelief fingerRelief(const Rig& rig) {
         std::vector<double> radius(size_t(along) * around, NAN);
         tbb::parallel_for(0, along, [&](int i) {
             const Vec3 centre = base + (0.2 + 0.6 * i / (along - 1.0)) * length * axis;
-            if (skin->value(centre) >= 0) return;
+            if (skin.value(centre) >= 0) return;
             for (int j = 0; j < around; ++j) {
                 const double angle = 2.0 * M_PI * j / around;
                 const Vec3 d = std::cos(angle) * u + std::sin(angle) * v;
                 // The first crossing outward past 4 mm (a phalanx's shaft is narrower).
-                radius[size_t(i) * around + j] = firstCrossingMm(*skin, centre, d, 4.0, 20.0);
+                radius[size_t(i) * around + j] = firstCrossingMm(skin, centre, d, 4.0, 20.0);
             }
         });
         double mean = 0;
@@ -447,18 +440,29 @@ void expectLevelSkin(const Rig& rig, const char* what) {
     EXPECT_GT(palm, 50u) << what;
     EXPECT_GT(back, 50u) << what;
     EXPECT_GT(digits, 300u) << what;
-    const double with = palmRoughnessMm(rig), without = palmRoughnessMm(unlevelled(rig, true));
+    // The rest skin levelled, with the palm's levelling undone and with the digits' undone
+    // (each rig outlives its organs).
+    const Rig palmUndone = unlevelled(rig, true), digitsUndone = unlevelled(rig, false);
+    const auto organs = organFields(rig, restPose(rig)),
+               palmUndoneOrgans = organFields(palmUndone, restPose(palmUndone)),
+               digitsUndoneOrgans = organFields(digitsUndone, restPose(digitsUndone));
+    const OrganField *skin = skinOf(organs), *palmUndoneSkin = skinOf(palmUndoneOrgans),
+                     *digitsUndoneSkin = skinOf(digitsUndoneOrgans);
+    ASSERT_TRUE(skin && palmUndoneSkin && digitsUndoneSkin) << what;
+    const double with = palmRoughnessMm(rig, *skin),
+                 without = palmRoughnessMm(rig, *palmUndoneSkin);
     std::cout << what << ": " << palm << " palm points levelled; the palm's palmar roughness "
               << without << " mm without levelling, " << with << " with it\n";
     EXPECT_LT(with, 0.7 * without) << what;
     // The back by half: its roughness falls by 40 % built-in, 15 % MyoHand (whose extensor
     // tendons stand higher); in full by 58 % and 26 %.
-    const double backWith = backRoughnessMm(rig),
-                 backWithout = backRoughnessMm(unlevelled(rig, true));
+    const double backWith = backRoughnessMm(rig, *skin),
+                 backWithout = backRoughnessMm(rig, *palmUndoneSkin);
     std::cout << what << ": " << back << " of them on the back; its roughness " << backWithout
               << " mm without levelling, " << backWith << " with it\n";
     EXPECT_LT(backWith, 0.9 * backWithout) << what;
-    const FingerRelief round = fingerRelief(rig), plain = fingerRelief(unlevelled(rig, false));
+    const FingerRelief round = fingerRelief(rig, *skin),
+                       plain = fingerRelief(rig, *digitsUndoneSkin);
     std::cout << what << ": " << digits << " digit points levelled; the fingers' roughness "
               << plain.roughnessMm << " mm without levelling, " << round.roughnessMm
               << " with it; their mean radius " << plain.meanRadiusMm << " -> "
