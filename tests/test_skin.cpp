@@ -629,9 +629,11 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what,
     auto acc = skin->getConstAccessor();
     openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler>
         sampler(acc, skin->transform());
-    size_t checked = 0, offSkin = 0, buried = 0, inCorners = 0, offThickness = 0;
+    size_t checked = 0, offSkin = 0, buried = 0, inCorners = 0, offThickness = 0, levelled = 0;
+    size_t levelledOffThickness = 0;
     double worstSkin = 0, worstThickness = 0, deepestInCorner = 0;
-    for (const PlacedSkinPoint& p : placed) {
+    for (size_t i = 0; i < placed.size(); ++i) {
+        const PlacedSkinPoint& p = placed[i];
         if (!p.kept || p.contact) continue;
         ++checked;
         const Vec3& x = p.positionMm;
@@ -648,13 +650,29 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what,
         }
         const double d = toInternal.closest(x).distance;
         worstSkin = std::max(worstSkin, onSkin);
-        worstThickness = std::max(worstThickness, std::abs(d - p.thicknessMm));
         offSkin += onSkin > 0.5 * voxelMm;
+        // A levelled point is lifted by its fill along its normal, out of a groove: its nearest
+        // organ may then be the crest beside the groove, nearer than the lifted thickness but
+        // never nearer than the requested one (the region's, before the fill).
+        const double fillMm = rig.skin.points[i].levelFillMm;
+        if (fillMm > 0) {
+            ++levelled;
+            const double requestedMm = p.thicknessMm - fillMm;
+            const bool within =
+                d > requestedMm - 0.5 * voxelMm && d < p.thicknessMm + 0.5 * voxelMm;
+            levelledOffThickness += !within;
+            offThickness += std::abs(d - p.thicknessMm) > 0.5 * voxelMm;
+            continue;
+        }
+        worstThickness = std::max(worstThickness, std::abs(d - p.thicknessMm));
         offThickness += std::abs(d - p.thicknessMm) > 0.5 * voxelMm;
+        EXPECT_NEAR(d, p.thicknessMm, 0.5 * voxelMm) << what << ": the point at (" << x.transpose()
+                                                     << ") of region " << rig.skin.points[i].region;
     }
     EXPECT_GT(checked, 500u) << what;
-    std::cout << what << ": of " << checked << " control points, " << offThickness
-              << " off their thickness and " << offSkin << " off the skin (" << buried
+    std::cout << what << ": of " << checked << " control points (" << levelled << " levelled), "
+              << offThickness << " off their levelled thickness (" << levelledOffThickness
+              << " outside [requested, levelled]) and " << offSkin << " off the skin (" << buried
               << " of them inside it, " << inCorners
               << " under a corner's fillet, by the function at most " << -deepestInCorner
               << " mm) by more than half a voxel\n";
@@ -670,8 +688,13 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what,
     // fade); 99.2 % and 98.8 % before the palm's dip and the outward cap,
     // 98.2 % and 99.0 % before the thumb's metacarpal regions were clipped at the mid-surface,
     // 96.2 % and 95.8 % before the correction; 71 % and 55 % with no cap on the fits' smoothing.
-    EXPECT_LE(double(offThickness), 0.05 * double(checked))
-        << what << ": " << offThickness << " of " << checked << ", worst " << worstThickness;
+    // Every point not levelled is its thickness from the structure within half a voxel (the
+    // EXPECT_NEAR above; worst printed here), every levelled one between its requested and its
+    // levelled thickness: none thinner than asked (17 / 18 levelled points are nearer than
+    // their lifted thickness, all of them in grooves, 2026-12-25).
+    EXPECT_EQ(levelledOffThickness, 0u) << what << " of " << levelled << " levelled points";
+    EXPECT_GT(levelled, 50u) << what;
+    std::cout << what << ": worst off its thickness, not levelled: " << worstThickness << " mm\n";
     EXPECT_LE(double(offSkin - inCorners), maxOffSkinShare * double(checked))
         << what << ": " << offSkin << " of " << checked << ", worst " << worstSkin;
     // Under a corner's fillet by at most the digits' union lift (0.5 mm) and the web's (0.125).
