@@ -740,7 +740,7 @@ TEST(DefaultAnatomy, TendonsFollowTheirBonesAndFlexorsShortenInFlexion) {
         EXPECT_NEAR(c.radiusScale, 1.0, 1e-9);
 }
 
-// The built-in anatomy starts the extrinsic tendons at most 55 mm up the forearm. On a skeleton
+// The built-in anatomy starts the extrinsic tendons at most 80 mm up the forearm. On a skeleton
 // with a whole forearm (MyoHand's bones without their tendons) the rest is bare bone, and the skin
 // there wraps the radius and the ulna separately (a window between them: Euler characteristic 0
 // at rest, docs/skin.md "Known limits"), so prepare says so. The built-in hand's short forearm,
@@ -759,7 +759,7 @@ TEST(DefaultAnatomy, PrepareWarnsWhenItLeavesTheForearmBare) {
     ASSERT_EQ(bare.warnings.size(), 1u);
     EXPECT_NE(bare.warnings[0].find("mm of this forearm without tendons or muscles"),
               std::string::npos);
-    // MyoHand's ulna is 266 mm long; the tendons start within 55 mm of the capitate.
+    // MyoHand's ulna is 266 mm long; the tendons start within 80 mm of the capitate (203 bare).
     EXPECT_GT(defaultAnatomyBareForearmMm(bare.rig), 150.0);
     PrepareOptions withTendons = bones;
     withTendons.myohandTendons = dir + "/tendons.json";

@@ -16,7 +16,11 @@ constexpr double kExtensorRadiusMm = 1.0;
 constexpr double kFplRadiusMm = 1.5;
 constexpr double kThumbExtensorRadiusMm = 1.0;
 constexpr double kAplRadiusMm = 1.3;
-constexpr double kForearmReachMm = 55.0; // how far up the forearm the extrinsic tendons start
+// How far up the forearm the extrinsic tendons start at most. The built-in forearm ends 78 mm
+// proximal of the capitate, so they run to 5 mm short of its cut end (at 55 mm they stopped 23 mm
+// short: the skin closed round the radius and the ulna alone, a two-lobed stump with beads over
+// the tendons' ends; docs/default-anatomy.md).
+constexpr double kForearmReachMm = 80.0;
 
 struct Ray {
     int mc = -1, pp = -1, mp = -1, dp = -1; // thumb: mp = -1

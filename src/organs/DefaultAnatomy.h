@@ -19,10 +19,10 @@ namespace handvdb {
 AnatomyDescription buildDefaultAnatomy(const Rig& rig);
 
 /// @brief How far (mm, along the hand's distal axis) the rig's forearm bones reach proximal of
-/// where buildDefaultAnatomy starts the extrinsic tendons (at most 55 mm proximal to the
-/// capitate's centre): the part of the forearm the built-in anatomy leaves without tendons or
-/// muscles. 18 mm for the built-in hand's short forearm, most of a scanned one (228 mm of
-/// MyoHand's 266 mm ulna). Throws like buildDefaultAnatomy.
+/// where buildDefaultAnatomy starts the extrinsic tendons (5 mm short of the forearm's end, at
+/// most 80 mm proximal to the capitate's centre): the part of the forearm the built-in anatomy
+/// leaves without tendons or muscles. 5 mm for the built-in hand's short forearm, most of a
+/// scanned one (203 mm of MyoHand's 266 mm ulna). Throws like buildDefaultAnatomy.
 double defaultAnatomyBareForearmMm(const Rig& rig);
 
 } // namespace handvdb

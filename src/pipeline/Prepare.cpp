@@ -17,7 +17,7 @@ namespace handvdb {
 
 namespace {
 // A bare stretch of forearm longer than this gets a warning: the built-in hand's forearm is
-// shorter (18 mm bare), a scanned one far longer (MyoHand's bones: 228 mm).
+// shorter (5 mm bare), a scanned one far longer (MyoHand's bones: 203 mm).
 constexpr double kBareForearmWarningMm = 30.0;
 } // namespace
 
@@ -55,7 +55,7 @@ PreparedRig prepareRig(const PrepareOptions& options) {
             skinInternalField(out.rig, worldFromBone(out.rig, restPose(out.rig)), 4.0);
         out.rig.skin = bindSkin(out.rig, internal, internal->organs().front());
         levelSkin(*internal, out.rig);
-        // The built-in anatomy's tendons start at most 55 mm up the forearm; over a longer one
+        // The built-in anatomy's tendons start at most 80 mm up the forearm; over a longer one
         // the skin has only the bones to follow (docs/skin.md, Known limits).
         const bool builtinAnatomy = options.myohandTendons.empty() && options.anatomy == "builtin";
         const double bare = builtinAnatomy ? defaultAnatomyBareForearmMm(out.rig) : 0.0;
