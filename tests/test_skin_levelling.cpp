@@ -125,6 +125,33 @@ TEST(SkinLevelling, AGrooveIsFilledAndNothingIsLowered) {
     EXPECT_LT(highAfter - lowAfter, 0.5 * (highBefore - lowBefore));
 }
 
+TEST(SkinLevelling, ASparsePointIsLevelledByFourNeighboursNotThree) {
+    // The forearm's sparse points (the 16 mm bridge leaves few): a point 1 mm below four
+    // neighbours 6 mm away is raised onto their plane; with three, too few to trust a plane
+    // (kMinPlaneNeighbours counts the point itself), it stays.
+    for (int neighbours : {4, 3}) {
+        Patch p;
+        p.positions.emplace_back(0.0, 0.0, -1.0);
+        for (int k = 0; k < neighbours; ++k) {
+            const double a = 2.0 * M_PI * k / neighbours;
+            p.positions.emplace_back(6.0 * std::cos(a), 6.0 * std::sin(a), 0.0);
+        }
+        p.normals.assign(p.positions.size(), Vec3::UnitZ());
+        p.weights.assign(p.positions.size(), 1.0);
+        std::vector<double> fill;
+        std::vector<Vec3> normals;
+        levelPoints(p.positions, p.normals, p.weights, LevellingOptions(), fill, normals);
+        if (neighbours == 4) {
+            EXPECT_GT(fill[0], 0.8);
+            EXPECT_LE(fill[0], 1.0 + 1e-9);
+        } else {
+            EXPECT_EQ(fill[0], 0.0);
+        }
+        for (size_t i = 1; i < fill.size(); ++i)
+            EXPECT_EQ(fill[i], 0.0) << neighbours << " neighbours, point " << i;
+    }
+}
+
 TEST(SkinLevelling, NormalsTurnToTheNeighboursPlane) {
     // A flat patch whose normals lean by up to 25 degrees (a tendon's sides): each interior
     // point's normal becomes the plane's.

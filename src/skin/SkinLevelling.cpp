@@ -35,6 +35,13 @@ constexpr double kWebFadeMm = 4.0;
 // MyoHand; levelled in full, 0.25 / 0.68, the tendons no longer show (docs/skin.md, Thickness).
 constexpr double kBackLevelShare = 0.5;
 
+// A point's plane is fitted when at least this many points (itself included) lie within its
+// radius with normals near its own. On the forearm and the wrist the 16 mm bridge leaves few
+// points (skinBridgeRadiusMm); with 6, as for the quadric's twice its unknowns, a point there with
+// four such neighbours stayed in a groove and pulled a dent 1.5 mm deep into the back of the
+// built-in forearm (docs/skin.md, Thickness, "The skin is levelled").
+constexpr int kMinPlaneNeighbours = 5;
+
 struct NeighbourFit {
     double heightMm = 0;        ///< the fit's height above the point along its normal
     Vec3 normal = Vec3::Zero(); ///< the fit's unit normal at the point
@@ -72,8 +79,9 @@ bool neighbourFit(const std::vector<Vec3>& positions, const std::vector<Vec3>& n
         moments.normal += w * normals[j];
         ++count;
     }
-    const int unknowns = options.quadric ? 6 : 3;
-    if (count < 2 * unknowns) return false;
+    // At least kMinPlaneNeighbours for a plane, twice its unknowns for a quadric (its curvature
+    // needs neighbours all round).
+    if (count < (options.quadric ? 12 : kMinPlaneNeighbours)) return false;
     Vector6 fit = Vector6::Zero();
     if (options.quadric)
         fit = lhs.ldlt().solve(rhs);

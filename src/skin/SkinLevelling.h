@@ -28,8 +28,8 @@ struct LevellingOptions {
 /// @brief Levels points (world mm) with outward unit normals: each point of weight w > 0 is
 /// raised along its normal by w times the height (mm, when positive) at which the plane (or with
 /// options.quadric the quadric) fitted by weighted least squares to its neighbours (weights
-/// (1 - d^2 / R^2)^2, the point itself included; at least twice as many as the fit's unknowns,
-/// 3 or 6) lies above it, options.iterations times, by at most w times options.maxFillMm in all,
+/// (1 - d^2 / R^2)^2, the point itself included; at least 5 for the plane, 12 for the quadric)
+/// lies above it, options.iterations times, by at most w times options.maxFillMm in all,
 /// and less at the border of its neighbourhood (their skinOneSidedness 0.15-0.25), where a
 /// convex surface's fit would lie above it; its normal then turns by w towards the fit's normal.
 /// Points of weight 0 stay where they are and only serve as neighbours. A point on a flat patch
