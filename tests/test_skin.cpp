@@ -620,6 +620,15 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what,
     const MeshDistanceQuery toInternal(internalMesh);
     const auto skin = gridNamed(frame, "skin");
     ASSERT_TRUE(skin);
+    // The sampler's flood stays near the skin: 1.8 evaluations per active voxel on both hands.
+    // Past the reach (14 mm from the organs) the value's bound was below the band, and on
+    // MyoHand, whose forearm skin lies 10-11 mm over the gap between radius and ulna, the flood
+    // ran out along that shell around the whole hand (3.4 per voxel, 617 waves; kReachShellMm).
+    for (const OrganSampling& o : frame.organs)
+        if (o.organ == "skin") {
+            EXPECT_LT(double(o.stats.fieldEvaluations), 2.5 * double(o.stats.activeVoxels)) << what;
+            EXPECT_LT(o.stats.waves, 100u) << what;
+        }
     const PosedSkin rest = restSkin(rig);
     const auto restPrimitive =
         std::dynamic_pointer_cast<const SkinPrimitive>(rest.skin.primitives().front());

@@ -47,6 +47,13 @@ constexpr size_t kPackedPerBlock = 32;
 // The skin is never farther than this from the internal structure (mm): more than the largest
 // thickness, so it only cuts surface a region's field makes away from the hand.
 constexpr double kMaxReachMm = 14.0;
+// Past the reach the value is at least I - kMaxReachMm (I the internal structure's value), and
+// farther than this (mm) past it that bound is returned without reading the regions. Not
+// nearer: there the bound is below the sampler's band (3 voxels), and where the skin lies
+// within a band of the reach (MyoHand's forearm, 10-11 mm over the gap between radius and ulna)
+// the flood ran out along the whole shell I = 14-17 mm around the hand (1.81 M evaluations and
+// 617 waves instead of 0.95 M and 37; a frame 6.4 s instead of 5.1).
+constexpr double kReachShellMm = 8.0;
 // Two digits' skins are joined by a smooth union of this radius (mm): where fingers touch (at
 // rest, the built-in index and middle fingers beside the knuckles, MyoHand's ring and little
 // fingers), a hard union leaves a cleft narrower than a voxel between the contact and the web,
@@ -457,7 +464,7 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
     }
     b.minLayer = softInner - minThicknessMm_;
     // Far from every organ: outside, whatever the regions say.
-    if (b.inner - maxReachMm_ > 0) return b;
+    if (b.inner - maxReachMm_ > kReachShellMm) return b;
     // digitContactValue for digit c: half the difference to the nearest other digit's bones, and
     // how much of the clip applies: all of it up to kContactReachMm from those bones, none from
     // kContactFadeMm farther, before their primitives' bounds end (where their minimum jumps).
@@ -514,7 +521,7 @@ std::array<double, SkinPrimitive::kGroups> SkinPrimitive::groupValues(const Vec3
 
 double SkinPrimitive::value(const Vec3& p) const {
     Blend b = blend(p);
-    if (b.inner - maxReachMm_ > 0) return b.inner - maxReachMm_;
+    if (b.inner - maxReachMm_ > kReachShellMm) return b.inner - maxReachMm_;
     for (int g = 0; g < kGroups; ++g)
         if (b.weighted(g)) b.group[g] -= b.weightShare[g] * passThrough_[size_t(g)].value(p);
     // Where a digit's points end over the palm, its skin fades onto the palm's lying up to
