@@ -41,6 +41,8 @@ constexpr double kBackLevelShare = 0.5;
 // four such neighbours stayed in a groove and pulled a dent 1.5 mm deep into the back of the
 // built-in forearm (docs/skin.md, Thickness, "The skin is levelled").
 constexpr int kMinPlaneNeighbours = 5;
+// A quadric's curvature needs neighbours all round: twice its six unknowns.
+constexpr int kMinQuadricNeighbours = 12;
 
 struct NeighbourFit {
     double heightMm = 0;        ///< the fit's height above the point along its normal
@@ -79,9 +81,7 @@ bool neighbourFit(const std::vector<Vec3>& positions, const std::vector<Vec3>& n
         moments.normal += w * normals[j];
         ++count;
     }
-    // At least kMinPlaneNeighbours for a plane, twice its unknowns for a quadric (its curvature
-    // needs neighbours all round).
-    if (count < (options.quadric ? 12 : kMinPlaneNeighbours)) return false;
+    if (count < (options.quadric ? kMinQuadricNeighbours : kMinPlaneNeighbours)) return false;
     Vector6 fit = Vector6::Zero();
     if (options.quadric)
         fit = lhs.ldlt().solve(rhs);
