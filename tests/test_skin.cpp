@@ -660,6 +660,8 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what,
         const double d = toInternal.closest(x).distance;
         worstSkin = std::max(worstSkin, onSkin);
         offSkin += onSkin > 0.5 * voxelMm;
+        const bool off = std::abs(d - p.thicknessMm) > 0.5 * voxelMm;
+        offThickness += off;
         // A levelled point is lifted by its fill along its normal, out of a groove: its nearest
         // organ may then be the crest beside the groove, nearer than the lifted thickness but
         // never nearer than the requested one (the region's, before the fill).
@@ -670,12 +672,9 @@ void expectThickness(const Rig& rig, double voxelMm, const std::string& what,
             const bool within =
                 d > requestedMm - 0.5 * voxelMm && d < p.thicknessMm + 0.5 * voxelMm;
             levelledOffThickness += !within;
-            offThickness += std::abs(d - p.thicknessMm) > 0.5 * voxelMm;
             continue;
         }
         worstThickness = std::max(worstThickness, std::abs(d - p.thicknessMm));
-        const bool off = std::abs(d - p.thicknessMm) > 0.5 * voxelMm;
-        offThickness += off;
         unlevelledOffThickness += off;
         if (off && unlevelledOffThickness <= 5)
             std::cout << what << ": off its thickness " << p.thicknessMm << " mm by "
