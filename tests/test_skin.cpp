@@ -1039,11 +1039,11 @@ double largestNormalTurnDeg(const OrganField& skin, const Vec3& p, double stepMm
     return largest;
 }
 
-// Every stride-th vertex of the rest pose's skin mesh at 1 mm (marching tetrahedra of the grid).
-std::vector<Vec3> restSkinMeshVertices(const Rig& rig, size_t stride) {
+// Every stride-th vertex of a pose's skin mesh at 1 mm (marching tetrahedra of the grid).
+std::vector<Vec3> skinMeshVertices(const Rig& rig, const Pose& pose, size_t stride) {
     FrameOptions options;
     options.voxelSizeMm = 1.0;
-    const FrameResult frame = sampleFrame(rig, restPose(rig), options);
+    const FrameResult frame = sampleFrame(rig, pose, options);
     const TriangleMesh mesh = marchingTetrahedra(*gridNamed(frame, "skin"));
     std::vector<Vec3> out;
     for (size_t i = 0; i < mesh.vertices.size(); i += stride)
@@ -1051,10 +1051,11 @@ std::vector<Vec3> restSkinMeshVertices(const Rig& rig, size_t stride) {
     return out;
 }
 
-// The skin's normal turn within 0.5 mm (largestNormalTurnDeg) at every stride-th vertex of the
-// rest pose's 1 mm skin mesh, each vertex moved onto the function: the vertices inside `box`
-// (all when none is given), and of those, when maxOrganMm is given, the turn only where the moved
-// point lies within maxOrganMm of the internal structure (-1 elsewhere).
+// The skin's normal turn within 0.5 mm (largestNormalTurnDeg) at every stride-th vertex of a
+// pose's 1 mm skin mesh (the rest pose's by default), each vertex moved onto the function: the
+// vertices inside `box` (all when none is given), and of those, when maxOrganMm is given, the
+// turn only where the moved point lies within maxOrganMm of the internal structure (-1
+// elsewhere).
 struct SkinTurns {
     std::vector<Vec3> points; ///< on the skin
     std::vector<double> turnDeg;
@@ -1068,17 +1069,17 @@ struct SkinTurns {
     }
     size_t measured() const { return over(-0.5); }
 };
-SkinTurns restSkinTurns(const Rig& rig, size_t stride, const std::optional<Aabb>& box,
-                        const std::optional<double>& maxOrganMm = std::nullopt) {
+SkinTurns skinTurns(const Rig& rig, const Pose& pose, size_t stride, const std::optional<Aabb>& box,
+                    const std::optional<double>& maxOrganMm = std::nullopt) {
     SkinTurns out;
-    for (const Vec3& v : restSkinMeshVertices(rig, stride))
+    for (const Vec3& v : skinMeshVertices(rig, pose, stride))
         if (!box || box->contains(v)) out.points.push_back(v);
-    const PosedSkin rest = restSkin(rig);
+    const PosedSkin posed = posedSkin(rig, pose);
     out.turnDeg.assign(out.points.size(), -1.0);
     tbb::parallel_for(size_t(0), out.points.size(), [&](size_t i) {
-        out.points[i] = ontoSkin(rest.skin, out.points[i]);
-        if (maxOrganMm && rest.internal->value(out.points[i]) > *maxOrganMm) return;
-        out.turnDeg[i] = largestNormalTurnDeg(rest.skin, out.points[i], 0.5);
+        out.points[i] = ontoSkin(posed.skin, out.points[i]);
+        if (maxOrganMm && posed.internal->value(out.points[i]) > *maxOrganMm) return;
+        out.turnDeg[i] = largestNormalTurnDeg(posed.skin, out.points[i], 0.5);
     });
     return out;
 }
@@ -1091,7 +1092,8 @@ SkinTurns restSkinTurns(const Rig& rig, size_t stride, const std::optional<Aabb>
 // thenar's ulnar edge) and 93 on MyoHand (the dorsal first web space). With the clip's smooth
 // maximum (skinContactBlendMm, 1 mm) it turns by at most 38 and 35 degrees.
 void expectNoRidgeWhereTheThumbIsClipped(const Rig& rig, const Aabb& box, const std::string& what) {
-    const SkinTurns turns = restSkinTurns(rig, 2, box); // every other vertex: ~1 per mm^2
+    const SkinTurns turns =
+        skinTurns(rig, restPose(rig), 2, box); // every other vertex: ~1 per mm^2
     ASSERT_GT(turns.points.size(), 5000u) << what;
     const size_t at = turns.largest();
     const double largest = turns.turnDeg[at];
@@ -1118,6 +1120,45 @@ TEST(Skin, NoRidgeWhereTheThumbIsClippedMyoHand) {
     expectNoRidgeWhereTheThumbIsClipped(myohandSkinRig(dir), box, "MyoHand");
 }
 
+// In a fist the thumb lies against the side of the index metacarpal. Its regions are clipped at
+// the mid-surface to the index's bones, but the index metacarpal's skin is the palm's group,
+// never clipped: the thumb's clipped face ended on the palm's skin, standing out of it by up to
+// 0.65 mm (built-in), and the plain union left a slit along the side of the fist. Over every
+// vertex of the fist's 1 mm skin mesh in a box around it (each moved onto the function), the
+// normal turned by more than 60 degrees within 0.5 mm at 122 of 4,071 (at most 168) built-in
+// and 32 of 6,834 (at most 116) on MyoHand; with the thumb joined to the palm smoothly where its
+// clip ends on it (SkinPrimitive::value, kThumbPalmBlendMm) at 1 (at most 61) and 11 (at most 79).
+void expectNoSlitWhereTheThumbLiesOnThePalm(const Rig& rig, const Aabb& box, size_t allowedOver60,
+                                            const std::string& what) {
+    const SkinTurns turns = skinTurns(rig, animationPose(rig, "fist", -1), 1, box);
+    ASSERT_GT(turns.points.size(), 3000u) << what;
+    const size_t at = turns.largest(), over60 = turns.over(60.0);
+    std::cout << what << ": over " << turns.points.size()
+              << " skin points where the fist's thumb lies on the palm, the normal turns by more "
+                 "than 60 degrees within 0.5 mm at "
+              << over60 << " (at most " << turns.turnDeg[at] << " at "
+              << turns.points[at].transpose() << ")\n";
+    EXPECT_LE(over60, allowedOver60) << what;
+    EXPECT_LT(turns.turnDeg[at], 100.0) << what << " at " << turns.points[at].transpose();
+}
+
+TEST(Skin, NoSlitWhereTheThumbLiesOnThePalmInAFist) {
+    if (test::sanitizedRun()) GTEST_SKIP() << "Release suite only (about 10^6 skin evaluations)";
+    Aabb box;
+    box.expand(Vec3(45, -322, 6));
+    box.expand(Vec3(62, -292, 28));
+    expectNoSlitWhereTheThumbLiesOnThePalm(builtinRig(), box, 15, "built-in");
+}
+
+TEST(Skin, NoSlitWhereTheThumbLiesOnThePalmInAFistMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    Aabb box;
+    box.expand(Vec3(40, -305, 12));
+    box.expand(Vec3(62, -262, 36));
+    expectNoSlitWhereTheThumbLiesOnThePalm(myohandSkinRig(dir), box, 20, "MyoHand");
+}
+
 // Where a group's fit passes under the organs moved out by the minimum thickness (over a tendon's
 // ridge no control point sits on), the minimum forms the skin. Met by a plain minimum it cut
 // creases along the ridge's edges: over the rest skin's vertices within 1.25 mm of the organs
@@ -1133,7 +1174,8 @@ TEST(Skin, NoRidgeWhereTheThumbIsClippedMyoHand) {
 // layer holds soft tissue (session 29): 0 of 431 (at most 23) and 10 of 643 (at most 74).
 void expectNoCreaseAtTheMinimumThickness(const Rig& rig, size_t allowedOver30,
                                          double allowedLargest, const std::string& what) {
-    const SkinTurns turns = restSkinTurns(rig, 1, std::nullopt, rig.skin.minThicknessMm + 0.25);
+    const SkinTurns turns =
+        skinTurns(rig, restPose(rig), 1, std::nullopt, rig.skin.minThicknessMm + 0.25);
     const size_t near = turns.measured(), over30 = turns.over(30.0);
     const size_t worst = turns.largest();
     const double largest = turns.turnDeg[worst];
@@ -1172,7 +1214,7 @@ TEST(Skin, NoCreaseAtTheMinimumThicknessMyoHand) {
 // with the smooth union 0.78 % and 1.22 % (234 of 30,161 and 607 of 49,765).
 void expectSoftTissueInTheMinimumLayer(const Rig& rig, double allowedShareOver20,
                                        const std::string& what) {
-    const SkinTurns turns = restSkinTurns(rig, 3, std::nullopt, 3.0);
+    const SkinTurns turns = skinTurns(rig, restPose(rig), 3, std::nullopt, 3.0);
     const size_t near = turns.measured(), over20 = turns.over(20.0);
     ASSERT_GT(near, 5000u) << what;
     const double share = double(over20) / double(near);
@@ -1207,7 +1249,7 @@ TEST(Skin, SoftTissueInTheMinimumLayerMyoHand) {
 // finger's round base met its clip, and 51).
 void expectWebBottomsWithoutCrevices(const Rig& rig, const Aabb& box, size_t allowedOver60,
                                      double allowedLargest, const std::string& what) {
-    const SkinTurns turns = restSkinTurns(rig, 1, box);
+    const SkinTurns turns = skinTurns(rig, restPose(rig), 1, box);
     ASSERT_GT(turns.points.size(), 200u) << what;
     const size_t over60 = turns.over(60.0);
     const size_t at = turns.largest();

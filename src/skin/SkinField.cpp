@@ -100,6 +100,21 @@ constexpr double kSoftTissueBlendMm = 1.5;
 // bottom of the built-in middle-ring web's back). 1 and 2 mm made new creases where the lift
 // ends (docs/skin.md, The function).
 constexpr double kWebUnionBlendMm = 0.5;
+// The thumb's regions are clipped at the mid-surface to the other digits' bones, among them the
+// index metacarpal, whose skin is the palm's group (never clipped). In a fist the thumb lies
+// against the side of the index metacarpal and its clipped face ends on the palm's skin,
+// standing out of it by up to 0.65 mm (built-in): with the plain union, a slit along the side of
+// the fist. There the palm and the thumb are joined by a smooth union of kThumbPalmBlendMm, only
+// where the clip raises the thumb's value (in full from kThumbPalmClipGateMm; from 0.25 mm the
+// union ended within 1 mm where the clip fades across MyoHand's dorsal first web at rest, a ridge
+// of 67 degrees) and the thumb without its clip stands outside the palm's skin (by
+// kThumbPalmGateMm .. 2 x kThumbPalmGateMm): elsewhere the thumb's group often lies just under
+// the palm's, nearly parallel (MyoHand's fist), and a smooth union there lifted the skin by about
+// 0.4 mm and left a step where the two part.
+constexpr int kThumbGroup = 1;
+constexpr double kThumbPalmBlendMm = 2.0;
+constexpr double kThumbPalmClipGateMm = 1.0;
+constexpr double kThumbPalmGateMm = 0.25;
 // In the palmar web between two fingers' bases the skin is one sheet, not two faces meeting at
 // the mid-surface: there a finger's proximal phalanx may pass the mid-surface to the next digit
 // by up to this much (mm). Clipped at the mid-surface, each finger's skin ended in a flat face
@@ -391,7 +406,8 @@ double SkinRegionField::webOverlapMm(const Vec3& pRegion) const {
     return kWebOverlapMm * (1.0 - pastWeb) * palmar;
 }
 
-double SkinRegionField::value(const Vec3& pWorld, double contactMm, double clipShare) const {
+double SkinRegionField::value(const Vec3& pWorld, double contactMm, double clipShare,
+                              double* clipRaiseMm) const {
     const Vec3 q = regionFromWorld_ * pWorld;
     Vec3 g;
     const double f = hrbf_->valueAndGradient(q, g);
@@ -401,7 +417,9 @@ double SkinRegionField::value(const Vec3& pWorld, double contactMm, double clipS
     const double clip = contactMm - webOverlapMm(q);
     const double clipped =
         contactBlendMm_ > 0 ? -smoothMinimum(-v, -clip, contactBlendMm_) : std::max(v, clip);
-    return clipShare >= 1 ? clipped : v + clipShare * (clipped - v);
+    const double out = clipShare >= 1 ? clipped : v + clipShare * (clipped - v);
+    if (clipRaiseMm) *clipRaiseMm = out - v;
+    return out;
 }
 
 SkinPrimitive::SkinPrimitive(std::vector<SkinRegionField> regions,
@@ -481,14 +499,17 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
         1.0 + (kInwardReach - 1.0) * smoothStep((kInwardGateMm + 2.0 - b.inner) / 2.0);
     constexpr double kFallbackWeight = 1e-3;
     // Weighted sums per blend group (digits 1-5, palm 0), regions in order.
-    double sw[kGroups] = {0, 0, 0, 0, 0, 0}, swf[kGroups] = {0, 0, 0, 0, 0, 0};
+    double sw[kGroups] = {0, 0, 0, 0, 0, 0}, swf[kGroups] = {0, 0, 0, 0, 0, 0},
+           swr[kGroups] = {0, 0, 0, 0, 0, 0};
     for (const SkinRegionField& region : regions_) {
         if (!region.bounds().contains(p)) continue;
         const double w = region.weight(p, inward);
         if (w <= 0) continue;
         const int g = region.group();
         sw[g] += w;
-        swf[g] += w * region.value(p, contactMm[g], clipShare[g]);
+        double raise = 0;
+        swf[g] += w * region.value(p, contactMm[g], clipShare[g], &raise);
+        swr[g] += w * raise;
     }
     for (int g = 0; g < kGroups; ++g) {
         b.weight[g] = sw[g];
@@ -497,6 +518,7 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
         // fade and the digits' union lift fade with it as the blend does toward the fallback,
         // so that the value stays continuous where the group's weight ends.
         b.weightShare[g] = sw[g] / (sw[g] + kFallbackWeight);
+        b.clipRaise[g] = swr[g] / (sw[g] + kFallbackWeight);
     }
     return b;
 }
@@ -572,6 +594,17 @@ double SkinPrimitive::value(const Vec3& p) const {
         }
     }
     double v = b.weighted(0) ? std::min({b.group[0], digitsValue, webValue}) : digitsValue;
+    // Where the thumb's contact face ends on the palm's skin, the two meet at a concave corner:
+    // joined smoothly there (kThumbPalmBlendMm), only there.
+    if (b.weighted(0) && b.weighted(kThumbGroup) && b.clipRaise[kThumbGroup] > 0) {
+        const double thumb = b.group[kThumbGroup], palm = b.group[0];
+        const double unclipped = thumb - b.clipRaise[kThumbGroup];
+        const double share = b.weightShare[0] * b.weightShare[kThumbGroup] *
+                             smoothStep(b.clipRaise[kThumbGroup] / kThumbPalmClipGateMm) *
+                             smoothStep((palm - unclipped - kThumbPalmGateMm) / kThumbPalmGateMm);
+        const double plain = std::min(palm, thumb);
+        v = std::min(v, plain - share * (plain - smoothMinimum(palm, thumb, kThumbPalmBlendMm)));
+    }
     if (v >= OrganField::kFarOutside)
         v = b.minLayer;
     else

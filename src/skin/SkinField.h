@@ -70,8 +70,10 @@ class SkinRegionField {
     /// Value at p (world mm); contactMm: digitContactValue of the region's group (its digit) at p
     /// (ignored for the palm's group, 0). A digit's value is at least contactMm -
     /// webOverlapMm(p in the region's frame), or with clipShare < 1 that share of the way from
-    /// its unclipped value to that (0: unclipped).
-    double value(const Vec3& pWorld, double contactMm, double clipShare = 1.0) const;
+    /// its unclipped value to that (0: unclipped). clipRaiseMm (optional): how much the clip
+    /// raised the value there (mm, >= 0).
+    double value(const Vec3& pWorld, double contactMm, double clipShare = 1.0,
+                 double* clipRaiseMm = nullptr) const;
     /// How far (mm) the region's skin may pass the mid-surface to the next digit at p (region
     /// frame: x along the bone from its proximal joint, +y palmar): kWebOverlapMm palmar of the
     /// bone's axis within the web's length, fading to 0 over the next 0.6 of that length and
@@ -142,7 +144,11 @@ double skinOneSidedness(const SkinRegionField::NeighbourMoments& moments, double
 ///     web(p)     = min_{g<h} m - u_0 (u_g u_h L_gh / 0.5 mm) (m - smoothMinimum(group_0, d_gh,
 ///                  0.5 mm)), d_gh the pair's union, m = min(group_0, d_gh): the palm joins two
 ///                  digits smoothly only where they meet (a web's bottom), not along a knuckle
-///     value(p)   = min( max( min(group_0, digits, web) - c_u(p), I - maxReachMm ), F )
+///     thumb(p)   = m - u_0 u_1 s(r_1 / 1 mm) s((group_0 - (group_1 - r_1)) / 0.25 mm - 1)
+///                  (m - smoothMinimum(group_0, group_1, 2 mm)), m = min(group_0, group_1),
+///                  r_1 the thumb's raise by its contact clip: the thumb's contact face joined
+///                  to the palm's skin where it ends on it (a fist), nowhere else
+///     value(p)   = min( max( min(group_0, digits, web, thumb) - c_u(p), I - maxReachMm ), F )
 ///
 /// with W_g f_g = sum over the group's regions r of w_r f_r, W_g = sum of w_r, F = I(p) -
 /// minThicknessMm, and c_g the group's SkinPassThrough, which moves the group's blend onto the
@@ -207,6 +213,7 @@ class SkinPrimitive : public FieldPrimitive {
         double weight[kGroups] = {}; ///< each group's weight sum
         bool weighted(int g) const { return weight[g] > 0; }
         double weightShare[kGroups] = {}; ///< w / (w + eps): the share against the fallback
+        double clipRaise[kGroups] = {};   ///< each group's raise by its contact clip, blended
         /// Group g's value meeting minLayer by a smooth minimum scaled by the group's share.
         double meetMinimumThickness(int g, double value) const;
     };
