@@ -1084,6 +1084,21 @@ SkinTurns skinTurns(const Rig& rig, const Pose& pose, size_t stride, const std::
     return out;
 }
 
+// Prints a SkinTurns measure and checks it: more than minPoints measured, at most allowedOver60
+// turns over 60 degrees within 0.5 mm, every turn below allowedLargest; `where` says in the
+// message which skin was measured.
+void expectFewSharpTurns(const SkinTurns& turns, size_t minPoints, size_t allowedOver60,
+                         double allowedLargest, const std::string& where, const std::string& what) {
+    ASSERT_GT(turns.points.size(), minPoints) << what;
+    const size_t at = turns.largest(), over60 = turns.over(60.0);
+    std::cout << what << ": over " << turns.points.size() << " skin points " << where
+              << ", the normal turns by more than 60 degrees within 0.5 mm at " << over60
+              << " (at most " << turns.turnDeg[at] << " at " << turns.points[at].transpose()
+              << " mm)\n";
+    EXPECT_LE(over60, allowedOver60) << what;
+    EXPECT_LT(turns.turnDeg[at], allowedLargest) << what << " at " << turns.points[at].transpose();
+}
+
 // The thumb's metacarpal and thenar regions are clipped at the mid-surface to the other digits
 // (Contact between fingers) and meet it at an angle across the first web space and along the
 // thenar's ulnar side. With a plain maximum the clip cut ridges there. Over the skin's vertices
@@ -1127,19 +1142,12 @@ TEST(Skin, NoRidgeWhereTheThumbIsClippedMyoHand) {
 // vertex of the fist's 1 mm skin mesh in a box around it (each moved onto the function), the
 // normal turned by more than 60 degrees within 0.5 mm at 122 of 4,071 (at most 168) built-in
 // and 32 of 6,834 (at most 116) on MyoHand; with the thumb joined to the palm smoothly where its
-// clip ends on it (SkinPrimitive::value, kThumbPalmBlendMm) at 1 (at most 61) and 11 (at most 79).
+// clip ends on it (SkinPrimitive::value, kThumbPalmBlendMm) at 6 (at most 77) and 11 (at most 79).
 void expectNoSlitWhereTheThumbLiesOnThePalm(const Rig& rig, const Aabb& box, size_t allowedOver60,
                                             const std::string& what) {
     const SkinTurns turns = skinTurns(rig, animationPose(rig, "fist", -1), 1, box);
-    ASSERT_GT(turns.points.size(), 3000u) << what;
-    const size_t at = turns.largest(), over60 = turns.over(60.0);
-    std::cout << what << ": over " << turns.points.size()
-              << " skin points where the fist's thumb lies on the palm, the normal turns by more "
-                 "than 60 degrees within 0.5 mm at "
-              << over60 << " (at most " << turns.turnDeg[at] << " at "
-              << turns.points[at].transpose() << ")\n";
-    EXPECT_LE(over60, allowedOver60) << what;
-    EXPECT_LT(turns.turnDeg[at], 100.0) << what << " at " << turns.points[at].transpose();
+    expectFewSharpTurns(turns, 3000, allowedOver60, 100.0,
+                        "where the fist's thumb lies on the palm", what);
 }
 
 TEST(Skin, NoSlitWhereTheThumbLiesOnThePalmInAFist) {
@@ -1250,16 +1258,7 @@ TEST(Skin, SoftTissueInTheMinimumLayerMyoHand) {
 void expectWebBottomsWithoutCrevices(const Rig& rig, const Aabb& box, size_t allowedOver60,
                                      double allowedLargest, const std::string& what) {
     const SkinTurns turns = skinTurns(rig, restPose(rig), 1, box);
-    ASSERT_GT(turns.points.size(), 200u) << what;
-    const size_t over60 = turns.over(60.0);
-    const size_t at = turns.largest();
-    std::cout << what << ": over " << turns.points.size()
-              << " skin points at the web's bottom, the normal turns by more than 60 degrees "
-                 "within 0.5 mm at "
-              << over60 << " (at most " << turns.turnDeg[at] << " at "
-              << turns.points[at].transpose() << " mm)\n";
-    EXPECT_LE(over60, allowedOver60) << what;
-    EXPECT_LT(turns.turnDeg[at], allowedLargest) << what;
+    expectFewSharpTurns(turns, 200, allowedOver60, allowedLargest, "at the web's bottom", what);
 }
 
 TEST(Skin, WebBottomsWithoutCrevices) {

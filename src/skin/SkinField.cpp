@@ -105,15 +105,16 @@ constexpr double kWebUnionBlendMm = 0.5;
 // against the side of the index metacarpal and its clipped face ends on the palm's skin,
 // standing out of it by up to 0.65 mm (built-in): with the plain union, a slit along the side of
 // the fist. There the palm and the thumb are joined by a smooth union of kThumbPalmBlendMm, only
-// where the clip raises the thumb's value (in full from kThumbPalmClipGateMm; from 0.25 mm the
-// union ended within 1 mm where the clip fades across MyoHand's dorsal first web at rest, a ridge
-// of 67 degrees) and the thumb without its clip stands outside the palm's skin (by
-// kThumbPalmGateMm .. 2 x kThumbPalmGateMm): elsewhere the thumb's group often lies just under
-// the palm's, nearly parallel (MyoHand's fist), and a smooth union there lifted the skin by about
-// 0.4 mm and left a step where the two part.
+// where the clip raises the thumb's value (in full from kThumbPalmClipGateMm) and the thumb
+// without its clip stands outside the palm's skin (by kThumbPalmGateMm .. 2 x kThumbPalmGateMm):
+// elsewhere the thumb's group often lies just under the palm's, nearly parallel (MyoHand's fist),
+// and a smooth union there lifted the skin by about 0.4 mm and left a step where the two part.
+// The clip's gate: in full from 0.25 mm the union ended within 1 mm where the clip fades across
+// MyoHand's dorsal first web at rest (a ridge of 67 degrees), from 1 mm a nick of 37 degrees was
+// left there, from 2 mm the fist's slit partly came back.
 constexpr int kThumbGroup = 1;
 constexpr double kThumbPalmBlendMm = 2.0;
-constexpr double kThumbPalmClipGateMm = 1.0;
+constexpr double kThumbPalmClipGateMm = 1.5;
 constexpr double kThumbPalmGateMm = 0.25;
 // In the palmar web between two fingers' bases the skin is one sheet, not two faces meeting at
 // the mid-surface: there a finger's proximal phalanx may pass the mid-surface to the next digit

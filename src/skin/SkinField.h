@@ -144,7 +144,7 @@ double skinOneSidedness(const SkinRegionField::NeighbourMoments& moments, double
 ///     web(p)     = min_{g<h} m - u_0 (u_g u_h L_gh / 0.5 mm) (m - smoothMinimum(group_0, d_gh,
 ///                  0.5 mm)), d_gh the pair's union, m = min(group_0, d_gh): the palm joins two
 ///                  digits smoothly only where they meet (a web's bottom), not along a knuckle
-///     thumb(p)   = m - u_0 u_1 s(r_1 / 1 mm) s((group_0 - (group_1 - r_1)) / 0.25 mm - 1)
+///     thumb(p)   = m - u_0 u_1 s(r_1 / 1.5 mm) s((group_0 - (group_1 - r_1)) / 0.25 mm - 1)
 ///                  (m - smoothMinimum(group_0, group_1, 2 mm)), m = min(group_0, group_1),
 ///                  r_1 the thumb's raise by its contact clip: the thumb's contact face joined
 ///                  to the palm's skin where it ends on it (a fist), nowhere else
