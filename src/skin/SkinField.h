@@ -147,7 +147,8 @@ double skinOneSidedness(const SkinRegionField::NeighbourMoments& moments, double
 ///     thumb(p)   = m - u_0 u_1 s(r_1 / 1.5 mm) s((group_0 - (group_1 - r_1)) / 0.25 mm - 1)
 ///                  (m - smoothMinimum(group_0, group_1, 2 mm)), m = min(group_0, group_1),
 ///                  r_1 the thumb's raise by its contact clip: the thumb's contact face joined
-///                  to the palm's skin where it ends on it (a fist), nowhere else
+///                  to the palm's skin where it ends on it (a fist; at rest the dorsal first
+///                  web), not where the thumb's group lies under the palm's
 ///     value(p)   = min( max( min(group_0, digits, web, thumb) - c_u(p), I - maxReachMm ), F )
 ///
 /// with W_g f_g = sum over the group's regions r of w_r f_r, W_g = sum of w_r, F = I(p) -
