@@ -1052,10 +1052,9 @@ std::vector<Vec3> skinMeshVertices(const Rig& rig, const Pose& pose, size_t stri
 }
 
 // The skin's normal turn within 0.5 mm (largestNormalTurnDeg) at every stride-th vertex of a
-// pose's 1 mm skin mesh (the rest pose's by default), each vertex moved onto the function: the
-// vertices inside `box` (all when none is given), and of those, when maxOrganMm is given, the
-// turn only where the moved point lies within maxOrganMm of the internal structure (-1
-// elsewhere).
+// pose's 1 mm skin mesh, each vertex moved onto the function: the vertices inside `box` (all
+// when none is given), and of those, when maxOrganMm is given, the turn only where the moved
+// point lies within maxOrganMm of the internal structure (-1 elsewhere).
 struct SkinTurns {
     std::vector<Vec3> points; ///< on the skin
     std::vector<double> turnDeg;

@@ -218,6 +218,12 @@ Vec3 quantised(const Vec3& v, double step) {
     return Vec3(quantised(v.x(), step), quantised(v.y(), step), quantised(v.z(), step));
 }
 
+// The union of a and b lowered by `share` of the smooth minimum's lift (radiusMm): 0 gives the
+// plain minimum, 1 the smooth one.
+double partlySmoothMinimum(double a, double b, double radiusMm, double share) {
+    const double plain = std::min(a, b);
+    return plain - share * (plain - smoothMinimum(a, b, radiusMm));
+}
 } // namespace
 
 SkinRegionField::SkinRegionField(std::shared_ptr<const Hrbf> hrbf,
@@ -525,9 +531,7 @@ SkinPrimitive::Blend SkinPrimitive::blend(const Vec3& p) const {
 }
 
 double SkinPrimitive::Blend::meetMinimumThickness(int g, double value) const {
-    const double plain = std::min(value, minLayer);
-    const double lift = plain - smoothMinimum(value, minLayer, kMinThicknessBlendMm);
-    return plain - weightShare[g] * lift;
+    return partlySmoothMinimum(value, minLayer, kMinThicknessBlendMm, weightShare[g]);
 }
 
 std::array<double, SkinPrimitive::kGroups> SkinPrimitive::groupValues(const Vec3& p) const {
@@ -587,10 +591,8 @@ double SkinPrimitive::value(const Vec3& p) const {
             if (b.weighted(0) && lift > 0) {
                 const double webShare =
                     b.weightShare[0] * share * lift / (0.25 * kDigitUnionBlendMm);
-                const double meet = std::min(b.group[0], pair);
                 webValue = std::min(
-                    webValue,
-                    meet - webShare * (meet - smoothMinimum(b.group[0], pair, kWebUnionBlendMm)));
+                    webValue, partlySmoothMinimum(b.group[0], pair, kWebUnionBlendMm, webShare));
             }
         }
     }
@@ -603,8 +605,7 @@ double SkinPrimitive::value(const Vec3& p) const {
         const double share = b.weightShare[0] * b.weightShare[kThumbGroup] *
                              smoothStep(b.clipRaise[kThumbGroup] / kThumbPalmClipGateMm) *
                              smoothStep((palm - unclipped - kThumbPalmGateMm) / kThumbPalmGateMm);
-        const double plain = std::min(palm, thumb);
-        v = std::min(v, plain - share * (plain - smoothMinimum(palm, thumb, kThumbPalmBlendMm)));
+        v = std::min(v, partlySmoothMinimum(palm, thumb, kThumbPalmBlendMm, share));
     }
     if (v >= OrganField::kFarOutside)
         v = b.minLayer;
