@@ -27,6 +27,7 @@
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <iostream>
 #include <optional>
 #include <random>
@@ -1164,6 +1165,78 @@ TEST(Skin, NoSlitWhereTheThumbLiesOnThePalmInAFistMyoHand) {
     box.expand(Vec3(40, -305, 12));
     box.expand(Vec3(62, -262, 36));
     expectNoSlitWhereTheThumbLiesOnThePalm(myohandSkinRig(dir), box, 20, "MyoHand");
+}
+
+// A sharp mark on the skin: turns over some angle (SkinTurns) grouped by place.
+struct SharpMark {
+    Vec3 at; ///< the sharpest point of the mark (mm)
+    double largestDeg = 0;
+    size_t count = 0; ///< how many measured points turn by more than the angle
+};
+
+// The turns over deg grouped greedily, sharpest first: each joins the first mark whose sharpest
+// point lies within radiusMm, or starts a new one. Sharpest mark first.
+std::vector<SharpMark> sharpMarks(const SkinTurns& turns, double deg, double radiusMm) {
+    std::vector<size_t> order;
+    for (size_t i = 0; i < turns.points.size(); ++i)
+        if (turns.turnDeg[i] > deg) order.push_back(i);
+    std::sort(order.begin(), order.end(),
+              [&](size_t a, size_t b) { return turns.turnDeg[a] > turns.turnDeg[b]; });
+    std::vector<SharpMark> marks;
+    for (size_t i : order) {
+        auto mark = std::find_if(marks.begin(), marks.end(), [&](const SharpMark& m) {
+            return (m.at - turns.points[i]).norm() < radiusMm;
+        });
+        if (mark == marks.end())
+            marks.push_back({turns.points[i], turns.turnDeg[i], 1});
+        else
+            ++mark->count;
+    }
+    return marks;
+}
+
+// Over the whole skin of a pose (every other vertex of the 1 mm mesh, each moved onto the
+// function, about one per square millimetre), no more than allowedMarks places where the normal
+// turns by more than 60 degrees within 0.5 mm, none by allowedLargest or more; the region tests
+// above each look in a box, this one everywhere, so that a change that fixes one place and marks
+// another is seen. Prints every mark over 45 degrees (a census of what is left, docs/skin.md,
+// Known limits, "Sharp marks left"). Session 37 (2026-12-25): built-in rest none over 60 (the
+// sharpest 55.6 degrees, at the middle-ring web's back), spread one (75.4, where the thumb's
+// clipped face ends on the palm at the index's base); MyoHand rest five (112.6 at the forearm's
+// cut end by the elbow, 64-71 at the bottoms of the webs).
+void expectFewSharpMarks(const Rig& rig, const Pose& pose, size_t allowedMarks,
+                         double allowedLargest, const std::string& what) {
+    const SkinTurns turns = skinTurns(rig, pose, 2, std::nullopt);
+    ASSERT_GT(turns.points.size(), 50000u) << what;
+    const std::vector<SharpMark> over45 = sharpMarks(turns, 45.0, 4.0);
+    size_t marks60 = 0;
+    std::cout << what << ": over " << turns.points.size()
+              << " skin points, marks where the normal turns by more than 45 degrees within 0.5 mm "
+                 "(4 mm apart):\n";
+    for (const SharpMark& m : over45) {
+        marks60 += m.largestDeg > 60.0;
+        std::cout << "  " << m.largestDeg << " degrees at " << m.at.transpose() << " mm ("
+                  << m.count << " points)\n";
+    }
+    EXPECT_LE(marks60, allowedMarks) << what << ": marks over 60 degrees";
+    if (!over45.empty()) {
+        EXPECT_LT(over45.front().largestDeg, allowedLargest)
+            << what << " at " << over45.front().at.transpose();
+    }
+}
+
+TEST(Skin, FewSharpMarksAnywhere) {
+    if (test::sanitizedRun()) GTEST_SKIP() << "Release suite only (about 10^7 skin evaluations)";
+    const Rig& rig = builtinRig();
+    expectFewSharpMarks(rig, restPose(rig), 0, 60.0, "built-in, rest");
+    expectFewSharpMarks(rig, animationPose(rig, "spread", -1), 1, 80.0, "built-in, spread");
+}
+
+TEST(Skin, FewSharpMarksAnywhereMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    const Rig& rig = myohandSkinRig(dir);
+    expectFewSharpMarks(rig, restPose(rig), 5, 120.0, "MyoHand, rest");
 }
 
 // Where a group's fit passes under the organs moved out by the minimum thickness (over a tendon's
