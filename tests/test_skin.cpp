@@ -1350,6 +1350,26 @@ TEST(Skin, WebBottomsWithoutCrevicesMyoHand) {
     expectWebBottomsWithoutCrevices(myohandSkinRig(dir), box, 3, 70.0, "MyoHand");
 }
 
+// A finger's skin may pass the mid-surface to the next digit in the palmar web
+// (SkinRegionField::webOverlapMm), but only beside the finger (kWebLateralMm): in MyoHand's
+// spread the ring finger's fit, let past that mid-surface 20 mm to the side of its axis, came up
+// on the middle finger's radial side as a thin sheet about zero, which the grid sampled as
+// a torn patch in the index-middle palmar web. Along a line through it (z = 16 .. 22 mm) the skin
+// function's smallest value was -0.005 mm; with the overlap only beside the finger it is 0.93.
+TEST(Skin, NoSheetOfTheNextFingerInTheSpreadWebMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    const Rig& rig = myohandSkinRig(dir);
+    const PosedSkin spread = posedSkin(rig, animationPose(rig, "spread", -1));
+    double smallest = OrganField::kFarOutside;
+    for (double z = 16.0; z <= 22.0; z += 0.1)
+        smallest = std::min(smallest, spread.skin.value(Vec3(27.3, -337.9, z)));
+    std::cout << "MyoHand spread, index-middle palmar web: the skin function's smallest value "
+                 "along the line "
+              << smallest << " mm\n";
+    EXPECT_GT(smallest, 0.5);
+}
+
 // Where a digit's points end over the palm its skin fades onto the palm's instead of ending in
 // a cliff: MyoHand's middle finger wraps its extensor tendon in a ridge about 3.5 mm high that
 // ends about 7 mm proximal of the knuckle. Along four lines over the ridge's crest (x = 21-24 mm,

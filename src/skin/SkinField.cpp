@@ -127,6 +127,17 @@ constexpr double kThumbPalmGateMm = 0.25;
 // the fingers' released surfaces stood as lumps over the knuckles. Measured in docs/skin.md.
 constexpr double kWebOverlapMm = 1.5;
 constexpr double kWebOverlapFadeFraction = 0.6;
+// ... and only beside the finger: from this far (mm) off the bone's axis sideways (the bone
+// frame's z) the overlap fades to none over kWebLateralFadeMm. The webs lie within about 10 mm
+// of each finger's axis; farther out a finger's palmar points still weigh the skin (their inward
+// reach) across the next finger's palmar side, where every bone lies dorsal and the bones'
+// mid-surface, 16-18 mm from both, does not separate the two fingers. There, in MyoHand's spread,
+// the ring finger's fit let 1.5 mm past that mid-surface came up 20 mm to the side of its axis,
+// on the middle finger's radial side: a sheet within 0.05 mm of zero that the grid sampled as a
+// torn patch (91.9 degrees within 0.5 mm). From 14 mm the rest pose's index-middle palmar fold
+// turned by 54 degrees (39 before), from 17 mm a notch was left in the spread's.
+constexpr double kWebLateralMm = 15.0;
+constexpr double kWebLateralFadeMm = 4.0;
 // Each blend group is moved onto its control points by a correction of this support radius
 // (SkinPassThrough; mm, about twice the points' spacing). Pulled in, by at most
 // kPassThroughMaxMm: the points the blend lies outside of by more sit in grooves it bridges
@@ -410,7 +421,9 @@ double SkinRegionField::webOverlapMm(const Vec3& pRegion) const {
     const double pastWeb =
         smoothStep((pRegion.x() - webLengthMm_) / (kWebOverlapFadeFraction * webLengthMm_));
     const double palmar = smoothStep((pRegion.y() + 1.0) / 4.0); // bone frame: +y palmar
-    return kWebOverlapMm * (1.0 - pastWeb) * palmar;
+    const double beside =
+        1.0 - smoothStep((std::abs(pRegion.z()) - kWebLateralMm) / kWebLateralFadeMm);
+    return kWebOverlapMm * (1.0 - pastWeb) * palmar * beside;
 }
 
 double SkinRegionField::value(const Vec3& pWorld, double contactMm, double clipShare,

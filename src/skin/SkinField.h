@@ -76,8 +76,9 @@ class SkinRegionField {
                  double* clipRaiseMm = nullptr) const;
     /// How far (mm) the region's skin may pass the mid-surface to the next digit at p (region
     /// frame: x along the bone from its proximal joint, +y palmar): kWebOverlapMm palmar of the
-    /// bone's axis within the web's length, fading to 0 over the next 0.6 of that length and
-    /// from 3 mm palmar to 1 mm dorsal of the axis; 0 without a web.
+    /// bone's axis within the web's length, fading to 0 over the next 0.6 of that length, from
+    /// 3 mm palmar to 1 mm dorsal of the axis and from 15 to 19 mm off it sideways (the frame's
+    /// z); 0 without a web.
     double webOverlapMm(const Vec3& pRegion) const;
     /// Sums over the own points c within r = neighbourRadiusMm() of p (world mm) of
     /// w_c = (1 - |c - p|^2 / r^2)^3, w_c (c - p) and w_c n_c (world frame), added to `moments`:
