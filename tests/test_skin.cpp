@@ -1201,9 +1201,9 @@ std::vector<SharpMark> sharpMarks(const SkinTurns& turns, double deg, double rad
 // above each look in a box, this one everywhere, so that a change that fixes one place and marks
 // another is seen. Prints every mark over 45 degrees (a census of what is left, docs/skin.md,
 // Known limits, "Sharp marks left"). Session 37 (2026-12-25): built-in rest none over 60 (the
-// sharpest 55.6 degrees, at the middle-ring web's back), spread one (75.4, where the thumb's
-// clipped face ends on the palm at the index's base); MyoHand rest five (112.6 at the forearm's
-// cut end by the elbow, 64-71 at the bottoms of the webs).
+// sharpest 55.6 degrees, at the middle-ring web's back), spread one (75.4, at the index's base,
+// where the thumb's contact clip fades out by the index's bones' distance); MyoHand rest five
+// (112.6 at the forearm's cut end by the elbow, 64-71 at the bottoms of the webs).
 void expectFewSharpMarks(const Rig& rig, const Pose& pose, size_t allowedMarks,
                          double allowedLargest, const std::string& what) {
     const SkinTurns turns = skinTurns(rig, pose, 2, std::nullopt);
