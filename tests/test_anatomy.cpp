@@ -10,6 +10,7 @@
 #include "organs/AnatomyBinding.h"
 #include "organs/BoneField.h"
 #include "organs/CurveField.h"
+#include "organs/CurvePath.h"
 #include "organs/DefaultAnatomy.h"
 #include "pipeline/OrganFields.h"
 #include "pipeline/Prepare.h"
@@ -17,6 +18,7 @@
 #include "volume/NarrowBandSampler.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <openvdb/tools/LevelSetMeasure.h>
 
 #include <algorithm>
@@ -568,6 +570,88 @@ TEST(MyoHandTendons, ImportsEveryPathAndWrapOntoTheRealBones) {
     expectTendonsClearOfBones(prepared.rig, fistPose(prepared.rig), "MyoHand fist");
     expectSurfacesIndependentOfMargin(prepared.rig, restPose(prepared.rig), "MyoHand rest");
     expectSurfacesIndependentOfMargin(prepared.rig, fistPose(prepared.rig), "MyoHand fist");
+}
+
+// The model ends at the elbow: MyoHand's paths from the humerus (not in bones.obj) start where
+// their rest path (through the wraps) crosses the elbow's level, y = 0 in the data's frame,
+// instead of up to 41 mm past it, where the skin wrapped them in a tongue
+// (docs/anatomy-format.md, "MyoHand import"). Distal of the elbow the data's points are kept.
+TEST(MyoHandTendons, PathsFromTheHumerusStartAtTheElbow) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    const AnatomyDescription imported = readMyoHandTendons(dir + "/tendons.json");
+    std::ifstream in(dir + "/tendons.json");
+    const nlohmann::json raw = nlohmann::json::parse(in);
+    ASSERT_EQ(raw["tendons"].size(), imported.curves.size());
+    auto wrapNamed = [&](const std::string& name) {
+        for (const WrapObject& w : imported.wraps)
+            if (w.name == name) return w;
+        ADD_FAILURE() << "no wrap " << name;
+        return WrapObject{};
+    };
+    size_t cut = 0;
+    for (size_t i = 0; i < imported.curves.size(); ++i) {
+        const AnatomyCurve& c = imported.curves[i];
+        const nlohmann::json& given = raw["tendons"][i]["path"];
+        auto positionOf = [](const nlohmann::json& e) {
+            return Vec3(e["pos_mm"][0].get<double>(), e["pos_mm"][1].get<double>(),
+                        e["pos_mm"][2].get<double>());
+        };
+        std::vector<Vec3> kept;
+        for (const PathElement& e : c.path)
+            if (!e.isWrap) kept.push_back(e.position);
+        ASSERT_GE(kept.size(), 2u) << c.name;
+        for (const Vec3& p : kept)
+            EXPECT_LE(p.y(), 1e-9) << c.name << ": a control point past the elbow";
+        if (positionOf(given[0]).y() <= 0) {
+            EXPECT_EQ(c.path.size(), given.size()) << c.name << " starts distal of the elbow";
+            continue;
+        }
+        ++cut;
+        // The data's elements from its first point distal of the elbow on are all kept.
+        size_t firstDistal = 0;
+        while (given[firstDistal].contains("wrap") || positionOf(given[firstDistal]).y() > 0)
+            ++firstDistal;
+        const size_t tail = given.size() - firstDistal;
+        ASSERT_GT(c.path.size(), tail) << c.name;
+        for (size_t k = 0; k < tail; ++k) {
+            const nlohmann::json& g = given[firstDistal + k];
+            const PathElement& e = c.path[c.path.size() - tail + k];
+            ASSERT_EQ(e.isWrap, g.contains("wrap")) << c.name;
+            if (!e.isWrap) {
+                EXPECT_EQ(e.position, positionOf(g)) << c.name;
+            }
+        }
+        // The new start lies at y = 0 on the rest path into that point: straight lines and the
+        // arcs of the wraps between it and the last point past the elbow.
+        size_t lastPast = firstDistal - 1;
+        while (given[lastPast].contains("wrap"))
+            --lastPast;
+        std::vector<Vec3> route{positionOf(given[lastPast])};
+        const Vec3 into = positionOf(given[firstDistal]);
+        for (size_t k = lastPast + 1; k < firstDistal; ++k)
+            for (const Vec3& q : wrapPath(wrapNamed(given[k]["wrap"]), route.back(), into, 2.0))
+                route.push_back(q);
+        route.push_back(into);
+        const Vec3 start = c.path.front().position;
+        EXPECT_NEAR(start.y(), 0.0, 1e-9) << c.name;
+        double offRouteMm = 1e9;
+        for (size_t k = 1; k < route.size(); ++k) {
+            const Vec3 d = route[k] - route[k - 1];
+            const double t = std::clamp((start - route[k - 1]).dot(d) / d.squaredNorm(), 0.0, 1.0);
+            offRouteMm = std::min(offRouteMm, (route[k - 1] + t * d - start).norm());
+        }
+        EXPECT_LT(offRouteMm, 1e-6) << c.name;
+    }
+    // ECRL, ECRB, ECU, EDC2-5, EDM from the lateral epicondyle and its ridge; FCR, FCU, PL, PT,
+    // FDS4-5 from the medial one.
+    EXPECT_EQ(cut, 14u);
+    // Posed, no tendon or muscle reaches past the elbow by more than its start's rounding.
+    const PreparedRig& prepared = myohandPrepared(dir);
+    const std::vector<Rigid> rest = worldFromBone(prepared.rig, restPose(prepared.rig));
+    const OrganField bones = boneField(prepared.rig, rest);
+    for (const PosedCurve& posed : poseAnatomy(prepared.rig.anatomy, rest, &bones))
+        for (const Vec3& p : posed.points)
+            EXPECT_LE(p.y(), 0.5);
 }
 
 // With forearm bellies (prepare --forearm-bellies) every extrinsic muscle is a muscle-tendon

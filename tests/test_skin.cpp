@@ -1202,8 +1202,9 @@ std::vector<SharpMark> sharpMarks(const SkinTurns& turns, double deg, double rad
 // another is seen. Prints every mark over 45 degrees (a census of what is left, docs/skin.md,
 // Known limits, "Sharp marks left"). Session 37 (2026-12-25): built-in rest none over 60 (the
 // sharpest 55.6 degrees, at the middle-ring web's back), spread one (75.4, at the index's base,
-// where the thumb's contact clip fades out by the index's bones' distance); MyoHand rest five
-// (112.6 at the forearm's cut end by the elbow, 64-71 at the bottoms of the webs).
+// where the thumb's contact clip fades out by the index's bones' distance); MyoHand rest four
+// (64-78 at the bottoms of the webs; a fifth, 112.6 at the forearm's cut end by the elbow, until
+// session 38 cut the paths from the humerus at the elbow).
 void expectFewSharpMarks(const Rig& rig, const Pose& pose, size_t allowedMarks,
                          double allowedLargest, const std::string& what) {
     const SkinTurns turns = skinTurns(rig, pose, 2, std::nullopt);
@@ -1236,7 +1237,7 @@ TEST(Skin, FewSharpMarksAnywhereMyoHand) {
     HANDVDB_REQUIRE_MYOHAND(dir);
     HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
     const Rig& rig = myohandSkinRig(dir);
-    expectFewSharpMarks(rig, restPose(rig), 5, 120.0, "MyoHand, rest");
+    expectFewSharpMarks(rig, restPose(rig), 5, 90.0, "MyoHand, rest");
 }
 
 // Where a group's fit passes under the organs moved out by the minimum thickness (over a tendon's

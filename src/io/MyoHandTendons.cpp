@@ -1,6 +1,7 @@
 #include "io/MyoHandTendons.h"
 
 #include "io/JsonUtil.h"
+#include "organs/CurvePath.h"
 
 #include <algorithm>
 #include <cmath>
@@ -64,6 +65,60 @@ double bellyFractionOf(const AnatomyCurve& c, double junctionAboveWrist) {
         total += len;
     }
     return atJunction > 0 && total > 0 ? atJunction / total : 0.0;
+}
+
+// The model ends at the elbow: the humerus is not in bones.obj, and the forearm muscles' origins
+// on it lie up to 41 mm past the forearm bones' proximal ends, where the skin wrapped them in a
+// tongue (docs/anatomy-format.md, "MyoHand import"). A path that starts past the elbow's level
+// starts instead where its rest path (the control points with the wraps' arcs between them, as
+// poseCurve builds it) first crosses that level. The points and wraps before the crossing are
+// dropped; the part of a wrap's arc after it becomes via points, fixed to the wrap's bone, so the
+// path distal of the elbow stays as it was. Paths wholly past the elbow are left as they are.
+void cutAtElbow(const std::vector<WrapObject>& wraps, AnatomyCurve& c) {
+    auto past = [](const Vec3& p) { return p.y() > kElbowYMm; };
+    size_t firstKept = 0; // the first control point at or distal of the elbow
+    while (firstKept < c.path.size() &&
+           (c.path[firstKept].isWrap || past(c.path[firstKept].position)))
+        ++firstKept;
+    if (firstKept == c.path.size() || firstKept == 0) return;
+    size_t lastPast = firstKept - 1; // the last control point past the elbow
+    while (c.path[lastPast].isWrap)
+        if (lastPast-- == 0) return; // only wraps before it: starts at the elbow
+    // The rest path from the last point past the elbow to the first one kept, each point with the
+    // bone it moves with.
+    std::vector<PathElement> guide{c.path[lastPast]};
+    const PathElement& kept = c.path[firstKept];
+    for (size_t k = lastPast + 1; k < firstKept; ++k) {
+        const auto w = std::find_if(wraps.begin(), wraps.end(), [&](const WrapObject& o) {
+            return o.name == c.path[k].wrapName;
+        });
+        if (w == wraps.end()) continue; // binding names the unknown wrap
+        // poseCurve's arc step at its default 1 mm curve step.
+        for (const Vec3& q : wrapPath(*w, guide.back().position, kept.position, 2.0)) {
+            PathElement e;
+            e.boneName = w->boneName;
+            e.position = q;
+            e.site = "on " + w->name;
+            guide.push_back(e);
+        }
+    }
+    guide.push_back(kept);
+    size_t m = 1;
+    while (past(guide[m].position))
+        ++m;
+    const Vec3& a = guide[m - 1].position;
+    const Vec3& b = guide[m].position;
+    std::vector<PathElement> path;
+    if (b.y() < kElbowYMm) {
+        PathElement start = guide[m]; // fixed to the bone of the point after the crossing
+        start.position = a + (b - a) * ((a.y() - kElbowYMm) / (a.y() - b.y()));
+        start.pulley.clear();
+        start.site = "cut at the elbow";
+        path.push_back(start);
+    }
+    path.insert(path.end(), guide.begin() + long(m), guide.end() - 1);
+    path.insert(path.end(), c.path.begin() + long(firstKept), c.path.end());
+    c.path = std::move(path);
 }
 
 // Radii (mm) by muscle; docs/anatomy-format.md gives the sources.
@@ -160,6 +215,7 @@ AnatomyDescription readMyoHandTendons(const std::string& path, const std::string
             }
             c.path.push_back(e);
         }
+        cutAtElbow(out.wraps, c);
         if (c.bellyRadiusMm > 0) {
             c.bellyFraction = bellyFractionOf(c, forearmBelly(c.name)->junctionAboveWrist);
             c.bellyRadiusMm = std::max(c.bellyRadiusMm, c.radiusMm);
