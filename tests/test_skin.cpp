@@ -12,7 +12,10 @@
 #include "pipeline/OrganFields.h"
 #include "pipeline/Prepare.h"
 #include "polygonize/MarchingTetrahedra.h"
+#include "render/Camera.h"
 #include "render/DemoScene.h"
+#include "render/RenderScene.h"
+#include "render/Renderer.h"
 #include "skin/SkinField.h"
 #include "skin/SkinLevelling.h"
 #include "skin/SkinPoints.h"
@@ -739,6 +742,103 @@ TEST(Skin, ThicknessAtControlPointsMyoHand) {
     expectThickness(myohandSkinRig(dir), 1.0, "MyoHand", 0.0);
 }
 
+// The skin's gradient (its normal in `render --rig` and its slope in `converge`'s distance
+// estimate) is the function's slope: at points on the surface, found along rays through the hand
+// from both sides on a 3 mm grid, it points within 20 degrees of a central difference over 0.25
+// mm everywhere and within 10 degrees at all but 0.1% of them (sharp marks, where the wider
+// difference averages across the turn), and its length agrees within 10% at all but 0.1%. With
+// steps of 1e-4 mm (until session 38) the function's single-precision noise turned 389 of 3,570
+// such normals on the built-in rest skin by more than 30 degrees, 479 lengths off by 10%: speckles
+// all over `render --rig`'s skin. Now: the largest turn 4.4 built-in, 17.2 MyoHand (2 of 6,218
+// over 10).
+void expectGradientIsTheSlope(const Rig& rig, const std::string& what) {
+    const PosedSkin posed = restSkin(rig);
+    const FieldPrimitive& skin = *posed.skin.primitives().front();
+    const Aabb box = skin.surfaceBounds();
+    size_t hits = 0, turned10 = 0, turned20 = 0, stretched = 0;
+    for (double side : {1.0, -1.0})
+        for (double y = box.lo.y(); y < box.hi.y(); y += 3.0)
+            for (double x = box.lo.x(); x < box.hi.x(); x += 3.0) {
+                const Vec3 from(x, y, side > 0 ? box.lo.z() - 1 : box.hi.z() + 1);
+                const Vec3 along(0, 0, side);
+                double t = 0, f = skin.value(from);
+                const double end = box.hi.z() - box.lo.z() + 2;
+                while (t < end && f > 0) {
+                    const double next = t + std::clamp(0.5 * f, 0.05, 1.0);
+                    if (skin.value(from + next * along) <= 0) {
+                        double outside = t, inside = next;
+                        for (int k = 0; k < 40; ++k) {
+                            const double mid = 0.5 * (outside + inside);
+                            (skin.value(from + mid * along) > 0 ? outside : inside) = mid;
+                        }
+                        t = 0.5 * (outside + inside);
+                        f = 0;
+                        break;
+                    }
+                    t = next;
+                }
+                if (f > 0) continue;
+                const Vec3 p = from + t * along;
+                const double h = 0.25;
+                Vec3 slope;
+                for (int a = 0; a < 3; ++a) {
+                    const Vec3 e = h * Vec3::Unit(a);
+                    slope[a] = (skin.value(p + e) - skin.value(p - e)) / (2 * h);
+                }
+                const Vec3 g = skin.gradient(p);
+                const double cosine = g.normalized().dot(slope.normalized());
+                ++hits;
+                turned10 += cosine < std::cos(10.0 * kPi / 180);
+                turned20 += cosine < std::cos(20.0 * kPi / 180);
+                stretched += std::abs(g.norm() / slope.norm() - 1) > 0.1;
+            }
+    ASSERT_GT(hits, 1000u) << what;
+    EXPECT_EQ(turned20, 0u) << what << ": of " << hits << " surface points";
+    EXPECT_LE(turned10, hits / 1000) << what << ": of " << hits << " surface points";
+    EXPECT_LE(stretched, hits / 1000) << what << ": of " << hits << " surface points";
+}
+
+TEST(Skin, GradientIsTheSlopeOnTheSurface) {
+    expectGradientIsTheSlope(builtinRig(), "built-in");
+}
+
+TEST(Skin, GradientIsTheSlopeOnTheSurfaceMyoHand) {
+    HANDVDB_REQUIRE_MYOHAND(dir);
+    HANDVDB_SKIP_MYOHAND_SKIN_UNDER_SANITIZERS();
+    expectGradientIsTheSlope(myohandSkinRig(dir), "MyoHand");
+}
+
+// `render --rig` traces the skin's function itself: over the built-in palm at the fingers' bases
+// (0.2 mm pixels, no ambient occlusion or shadows) every pixel whose four neighbours show the
+// skin shows it too. Until session 38 the march's check that a root is not inside another of the
+// organ's primitives also ran for the skin, which has one: it read the function's noise at the
+// root (its regions switch between single and double precision) and left 263 such holes in
+// patches here.
+TEST(Skin, RigRenderShowsTheSkinWithoutHoles) {
+    const Rig& rig = builtinRig();
+    RenderScene scene;
+    for (auto& [name, field] : organFields(rig, restPose(rig)))
+        if (name == "skin") scene.organs.push_back(fieldOrgan(name, field));
+    ASSERT_EQ(scene.organs.size(), 1u);
+    const int size = 300;
+    const Camera camera =
+        lookAtCamera(Vec3(50, -335, -160), Vec3(30, -335, 10), Vec3(0, -1, 0), 22, size, size);
+    RenderOptions options;
+    options.aoSamples = 0;
+    options.shadows = false;
+    const RenderImage image = renderScene(scene, camera, options);
+    size_t skin = 0, holes = 0;
+    for (int y = 1; y + 1 < size; ++y)
+        for (int x = 1; x + 1 < size; ++x) {
+            auto shown = [&](int px, int py) { return image.organ[size_t(py * size + px)] == 0; };
+            skin += shown(x, y);
+            holes += !shown(x, y) && shown(x - 1, y) && shown(x + 1, y) && shown(x, y - 1) &&
+                     shown(x, y + 1);
+        }
+    EXPECT_GT(skin, size_t(size * size / 2));
+    EXPECT_EQ(holes, 0u) << "of " << skin << " skin pixels";
+}
+
 // The skin's Euler characteristic by OpenVDB's LevelSetMeasure (the curvature integral over the
 // narrow band), on a copy smoothed by 20 steps of mean-curvature flow (LevelSetFilter): on the
 // grid itself the integral does not resolve the skin's voxel-sharp creases (webs, clefts) and
@@ -995,9 +1095,11 @@ HeightProfile heightProfile(const OrganField& skin, const std::vector<Vec3>& sta
     return out;
 }
 
-// The skin function's gradient at p (central differences, 0.01 mm). Not OrganField::gradient:
-// its 1e-4 mm step is finer than the scale on which the function is smooth, and with it the
-// test below saw normals flip by up to 179 degrees within 0.5 mm on both hands.
+// The skin function's gradient at p (central differences, 0.01 mm), which every turn measured in
+// these tests and in docs/skin.md uses. Not OrganField::gradient: its step was 1e-4 mm until
+// session 38, finer than the function's noise (normals flipped by up to 179 degrees within 0.5
+// mm); it is 0.05 mm now (kGradientStepMm), which reads the sharpest turns a few degrees lower
+// (the built-in spread's 75.4 as 71.6), so the thresholds below keep their own step.
 Vec3 skinGradient(const OrganField& skin, const Vec3& p) {
     const double h = 0.01;
     Vec3 g;

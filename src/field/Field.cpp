@@ -10,7 +10,7 @@
 namespace handvdb {
 
 Vec3 FieldPrimitive::gradient(const Vec3& p) const {
-    const double h = 1e-4;
+    const double h = kGradientStepMm;
     Vec3 g;
     for (int a = 0; a < 3; ++a) {
         Vec3 dp = Vec3::Zero();

@@ -17,6 +17,15 @@
 
 namespace handvdb {
 
+/// The default gradient's central-difference step (mm). Not smaller: the skin's regions run their
+/// HRBFs in single precision away from their own zero sets (Hrbf::pack, within 0.01 mm of
+/// double), which leaves the skin's value noisy by 1e-4 to 1e-3 mm. Over steps of 1e-4 mm that
+/// noise turned 11% of the built-in rest skin's normals by more than 30 degrees (speckles in
+/// `render --rig`), over 0.01 mm up to 18 degrees on MyoHand's; over 0.05 mm they lie within 5
+/// degrees of a difference over 0.25 mm at all but 4 of 6,218 points (tests/test_skin.cpp,
+/// Skin.GradientIsTheSlopeOnTheSurface). The skin has no feature that small.
+constexpr double kGradientStepMm = 0.05;
+
 /// @brief One bounded piece of an organ's function.
 class FieldPrimitive {
   public:
@@ -26,7 +35,7 @@ class FieldPrimitive {
     virtual Aabb bounds() const = 0;
     /// Signed approximate distance (mm), negative inside.
     virtual double value(const Vec3& pWorld) const = 0;
-    /// Gradient of value(); the default uses central differences of 1e-4 mm.
+    /// Gradient of value(); the default uses central differences of kGradientStepMm.
     virtual Vec3 gradient(const Vec3& pWorld) const;
     /// Bounds of the zero set alone (bounds() without the margin around it).
     virtual Aabb surfaceBounds() const { return bounds(); }

@@ -90,9 +90,15 @@ std::optional<double> firstFieldCrossing(const FieldPrimitive& prim, const Vec3&
         if (ft > 0.0 && fn <= 0.0) {
             const double root = refineRoot(f, t, ft, tn, fn, options.tolerance);
             // Not inside another primitive (with blending: really on the union's surface, not at
-            // the edge of this primitive's zone).
-            if (!unionField || unionField->value(origin + root * dir) >=
-                                   -options.unionTolerance * (blended ? 10 : 1))
+            // the edge of this primitive's zone). An organ of one primitive (the skin) has no
+            // other: there the check would only read the function's noise and small steps at the
+            // root (the skin's regions switch between single and double precision, Hrbf), which
+            // rejected roots and left holes all over the skin's image.
+            const bool alone = unionField && unionField->primitives().size() == 1 &&
+                               unionField->primitives().front().get() == &prim;
+            if (!unionField || alone ||
+                unionField->value(origin + root * dir) >=
+                    -options.unionTolerance * (blended ? 10 : 1))
                 return root;
         }
         t = tn;
