@@ -799,6 +799,8 @@ void expectGradientIsTheSlope(const Rig& rig, const std::string& what) {
 }
 
 TEST(Skin, GradientIsTheSlopeOnTheSurface) {
+    // About 10^6 skin evaluations, two minutes under the sanitizers with the render test below.
+    if (test::sanitizedRun()) GTEST_SKIP() << "Release suite only";
     expectGradientIsTheSlope(builtinRig(), "built-in");
 }
 
@@ -815,6 +817,8 @@ TEST(Skin, GradientIsTheSlopeOnTheSurfaceMyoHand) {
 // root (its regions switch between single and double precision) and left 263 such holes in
 // patches here.
 TEST(Skin, RigRenderShowsTheSkinWithoutHoles) {
+    // The march itself runs under the sanitizers in test_render.
+    if (test::sanitizedRun()) GTEST_SKIP() << "Release suite only (90,000 rays through the skin)";
     const Rig& rig = builtinRig();
     RenderScene scene;
     for (auto& [name, field] : organFields(rig, restPose(rig)))
