@@ -588,14 +588,14 @@ TEST(MyoHandTendons, PathsFromTheHumerusStartAtTheElbow) {
         ADD_FAILURE() << "no wrap " << name;
         return WrapObject{};
     };
+    auto positionOf = [](const nlohmann::json& e) {
+        return Vec3(e["pos_mm"][0].get<double>(), e["pos_mm"][1].get<double>(),
+                    e["pos_mm"][2].get<double>());
+    };
     size_t cut = 0;
     for (size_t i = 0; i < imported.curves.size(); ++i) {
         const AnatomyCurve& c = imported.curves[i];
         const nlohmann::json& given = raw["tendons"][i]["path"];
-        auto positionOf = [](const nlohmann::json& e) {
-            return Vec3(e["pos_mm"][0].get<double>(), e["pos_mm"][1].get<double>(),
-                        e["pos_mm"][2].get<double>());
-        };
         std::vector<Vec3> kept;
         for (const PathElement& e : c.path)
             if (!e.isWrap) kept.push_back(e.position);
@@ -629,7 +629,8 @@ TEST(MyoHandTendons, PathsFromTheHumerusStartAtTheElbow) {
         std::vector<Vec3> route{positionOf(given[lastPast])};
         const Vec3 into = positionOf(given[firstDistal]);
         for (size_t k = lastPast + 1; k < firstDistal; ++k)
-            for (const Vec3& q : wrapPath(wrapNamed(given[k]["wrap"]), route.back(), into, 2.0))
+            for (const Vec3& q : wrapPath(wrapNamed(given[k]["wrap"]), route.back(), into,
+                                          2.0 * CurvePathOptions{}.stepMm))
                 route.push_back(q);
         route.push_back(into);
         const Vec3 start = c.path.front().position;

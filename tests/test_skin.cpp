@@ -14,6 +14,7 @@
 #include "polygonize/MarchingTetrahedra.h"
 #include "render/Camera.h"
 #include "render/DemoScene.h"
+#include "render/FieldRayMarch.h"
 #include "render/RenderScene.h"
 #include "render/Renderer.h"
 #include "skin/SkinField.h"
@@ -93,6 +94,21 @@ PosedSkin posedSkin(const Rig& rig, const Pose& pose) {
 }
 PosedSkin restSkin(const Rig& rig) {
     return posedSkin(rig, restPose(rig));
+}
+
+// The skin function's gradient at p (central differences, 0.01 mm), which every turn measured in
+// these tests and in docs/skin.md uses. Not OrganField::gradient: its step was 1e-4 mm until
+// session 38, finer than the function's noise (normals flipped by up to 179 degrees within 0.5
+// mm); it is 0.05 mm now (kGradientStepMm), which reads the sharpest turns a few degrees lower
+// (the built-in spread's 75.4 as 71.6), so the thresholds below keep their own step. Other
+// steps: a wider difference to compare with.
+Vec3 skinGradient(const OrganField& skin, const Vec3& p, double stepMm = 0.01) {
+    Vec3 g;
+    for (int a = 0; a < 3; ++a) {
+        const Vec3 e = stepMm * Vec3::Unit(a);
+        g[a] = (skin.value(p + e) - skin.value(p - e)) / (2 * stepMm);
+    }
+    return g;
 }
 
 // Voxels inside bone, tendon or muscle (negative active voxels) that are not inside the skin.
@@ -753,38 +769,18 @@ TEST(Skin, ThicknessAtControlPointsMyoHand) {
 // over 10).
 void expectGradientIsTheSlope(const Rig& rig, const std::string& what) {
     const PosedSkin posed = restSkin(rig);
-    const FieldPrimitive& skin = *posed.skin.primitives().front();
-    const Aabb box = skin.surfaceBounds();
+    const OrganField& skin = posed.skin;
+    const Aabb box = skin.primitives().front()->surfaceBounds();
     size_t hits = 0, turned10 = 0, turned20 = 0, stretched = 0;
     for (double side : {1.0, -1.0})
         for (double y = box.lo.y(); y < box.hi.y(); y += 3.0)
             for (double x = box.lo.x(); x < box.hi.x(); x += 3.0) {
                 const Vec3 from(x, y, side > 0 ? box.lo.z() - 1 : box.hi.z() + 1);
-                const Vec3 along(0, 0, side);
-                double t = 0, f = skin.value(from);
-                const double end = box.hi.z() - box.lo.z() + 2;
-                while (t < end && f > 0) {
-                    const double next = t + std::clamp(0.5 * f, 0.05, 1.0);
-                    if (skin.value(from + next * along) <= 0) {
-                        double outside = t, inside = next;
-                        for (int k = 0; k < 40; ++k) {
-                            const double mid = 0.5 * (outside + inside);
-                            (skin.value(from + mid * along) > 0 ? outside : inside) = mid;
-                        }
-                        t = 0.5 * (outside + inside);
-                        f = 0;
-                        break;
-                    }
-                    t = next;
-                }
-                if (f > 0) continue;
-                const Vec3 p = from + t * along;
-                const double h = 0.25;
-                Vec3 slope;
-                for (int a = 0; a < 3; ++a) {
-                    const Vec3 e = h * Vec3::Unit(a);
-                    slope[a] = (skin.value(p + e) - skin.value(p - e)) / (2 * h);
-                }
+                const std::optional<double> t = firstFieldCrossing(
+                    skin, from, Vec3(0, 0, side), 0.0, box.hi.z() - box.lo.z() + 2, {});
+                if (!t) continue;
+                const Vec3 p = from + *t * Vec3(0, 0, side);
+                const Vec3 slope = skinGradient(skin, p, 0.25);
                 const Vec3 g = skin.gradient(p);
                 const double cosine = g.normalized().dot(slope.normalized());
                 ++hits;
@@ -1097,21 +1093,6 @@ HeightProfile heightProfile(const OrganField& skin, const std::vector<Vec3>& sta
         }
     }
     return out;
-}
-
-// The skin function's gradient at p (central differences, 0.01 mm), which every turn measured in
-// these tests and in docs/skin.md uses. Not OrganField::gradient: its step was 1e-4 mm until
-// session 38, finer than the function's noise (normals flipped by up to 179 degrees within 0.5
-// mm); it is 0.05 mm now (kGradientStepMm), which reads the sharpest turns a few degrees lower
-// (the built-in spread's 75.4 as 71.6), so the thresholds below keep their own step.
-Vec3 skinGradient(const OrganField& skin, const Vec3& p) {
-    const double h = 0.01;
-    Vec3 g;
-    for (int a = 0; a < 3; ++a) {
-        const Vec3 e = h * Vec3::Unit(a);
-        g[a] = (skin.value(p + e) - skin.value(p - e)) / (2 * h);
-    }
-    return g;
 }
 
 Vec3 skinNormal(const OrganField& skin, const Vec3& p) {

@@ -93,8 +93,9 @@ void cutAtElbow(const std::vector<WrapObject>& wraps, AnatomyCurve& c) {
             return o.name == c.path[k].wrapName;
         });
         if (w == wraps.end()) continue; // binding names the unknown wrap
-        // poseCurve's arc step at its default 1 mm curve step.
-        for (const Vec3& q : wrapPath(*w, guide.back().position, kept.position, 2.0)) {
+        // poseCurve's arc step (twice its curve step) at the default options.
+        const double arcStepMm = 2.0 * CurvePathOptions{}.stepMm;
+        for (const Vec3& q : wrapPath(*w, guide.back().position, kept.position, arcStepMm)) {
             PathElement e;
             e.boneName = w->boneName;
             e.position = q;
